@@ -1,0 +1,1 @@
+//! The khepera-emu library.

@@ -1,0 +1,2 @@
+//! khepera-emu
+fn main() {}

@@ -1,0 +1,43 @@
+//! The `khepera` subcommands, one module each. Every module has an `Args` struct and a
+//! `run(args) -> anyhow::Result<()>`; errors are printed once, in `main`.
+
+use clap::{Parser, Subcommand};
+
+/// Drive, emulate and map with a Khepera II robot.
+#[derive(Debug, Parser)]
+#[command(name = "khepera", version, about)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug, -vvv trace).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    /// Only errors.
+    #[arg(short, long, global = true)]
+    pub quiet: bool,
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {}
+
+/// Sets up `env_logger` from the verbosity flags (`RUST_LOG` still wins when set).
+pub fn init_logging(verbose: u8, quiet: bool) {
+    let level = if quiet {
+        "error"
+    } else {
+        match verbose {
+            0 => "warn",
+            1 => "info",
+            2 => "debug",
+            _ => "trace",
+        }
+    };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level)).init();
+}
+
+/// Runs one subcommand.
+pub fn run(command: Command) -> anyhow::Result<()> {
+    match command {}
+}

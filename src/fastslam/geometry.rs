@@ -1,0 +1,120 @@
+//! Poses, angles and the small Gaussian helpers shared by the filter.
+
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+
+/// A robot pose `(x, y, heading)` in the world frame; heading in radians, counter-clockwise from +x.
+pub type Pose = Vector3<f64>;
+
+/// Wraps an angle to `(-π, π]`.
+pub fn wrap_angle(a: f64) -> f64 {
+    if !a.is_finite() {
+        return a;
+    }
+    let two_pi = std::f64::consts::TAU;
+    let mut r = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
+    if r <= -std::f64::consts::PI {
+        r += two_pi;
+    }
+    r
+}
+
+/// Difference `a - b` of two poses with the heading difference wrapped.
+pub fn pose_error(a: &Pose, b: &Pose) -> Vector3<f64> {
+    Vector3::new(a.x - b.x, a.y - b.y, wrap_angle(a.z - b.z))
+}
+
+/// One standard normal draw.
+pub fn randn<R: Rng + ?Sized>(rng: &mut R) -> f64 {
+    rng.sample(StandardNormal)
+}
+
+/// Log-density of a 2-D zero-mean Gaussian with covariance `s` at `v`; `None` if `s` is not
+/// positive definite.
+pub fn gaussian_log_pdf2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
+    let det = s.determinant();
+    if !(det > 0.0) || !det.is_finite() {
+        return None;
+    }
+    let inv = s.try_inverse()?;
+    let d2 = (v.transpose() * inv * v)[(0, 0)];
+    Some(-0.5 * d2 - (std::f64::consts::TAU).ln() - 0.5 * det.ln())
+}
+
+/// Squared Mahalanobis distance `vᵀ S⁻¹ v`; `None` if `s` is singular.
+pub fn mahalanobis2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
+    let inv = s.try_inverse()?;
+    Some((v.transpose() * inv * v)[(0, 0)])
+}
+
+/// A draw from `N(mean, cov)` in 3-D. A covariance that is only positive semi-definite (e.g. zero
+/// heading noise) is handled by a tiny diagonal jitter; a non-finite one yields the mean.
+pub fn sample_gaussian3<R: Rng + ?Sized>(mean: &Pose, cov: &Matrix3<f64>, rng: &mut R) -> Pose {
+    let sym = (cov + cov.transpose()) * 0.5;
+    let z = Vector3::new(randn(rng), randn(rng), randn(rng));
+    let scale = sym.diagonal().amax().max(1e-300);
+    for jitter in [0.0, 1e-12, 1e-9, 1e-6] {
+        let m = sym + Matrix3::identity() * (jitter * scale);
+        if let Some(ch) = m.cholesky() {
+            let mut p = mean + ch.l() * z;
+            p.z = wrap_angle(p.z);
+            return p;
+        }
+    }
+    *mean
+}
+
+/// `log Σ exp(xᵢ)` computed stably; `-∞` for an empty slice or all `-∞`.
+pub fn log_sum_exp(xs: &[f64]) -> f64 {
+    let max = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !max.is_finite() {
+        return max;
+    }
+    max + xs.iter().map(|x| (x - max).exp()).sum::<f64>().ln()
+}
+
+/// Mean of angles (weighted), via the mean of unit vectors.
+pub fn circular_mean(angles_weights: impl Iterator<Item = (f64, f64)>) -> f64 {
+    let (s, c) = angles_weights.fold((0.0, 0.0), |(s, c), (a, w)| (s + w * a.sin(), c + w * a.cos()));
+    s.atan2(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_angle_table() {
+        use std::f64::consts::PI;
+        let cases = [
+            (0.0, 0.0),
+            (PI, PI),
+            (-PI, PI),
+            (3.0 * PI, PI),
+            (1.5 * PI, -0.5 * PI),
+            (-1.5 * PI, 0.5 * PI),
+            (7.0, 7.0 - 2.0 * PI),
+        ];
+        for (input, want) in cases {
+            assert!((wrap_angle(input) - want).abs() < 1e-12, "wrap({input}) = {}", wrap_angle(input));
+        }
+    }
+
+    #[test]
+    fn log_sum_exp_matches_naive() {
+        let xs = [-1.0, 0.5, 2.0];
+        let naive: f64 = xs.iter().map(|x: &f64| x.exp()).sum::<f64>().ln();
+        assert!((log_sum_exp(&xs) - naive).abs() < 1e-12);
+        assert!((log_sum_exp(&[-1000.0, -1000.0]) - (-1000.0 + 2f64.ln())).abs() < 1e-9);
+        assert_eq!(log_sum_exp(&[]), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn gaussian_log_pdf_identity() {
+        let v = Vector2::new(1.0, 0.0);
+        let lp = gaussian_log_pdf2(&v, &Matrix2::identity()).unwrap();
+        assert!((lp - (-0.5 - (2.0 * std::f64::consts::PI).ln())).abs() < 1e-12);
+        assert!(gaussian_log_pdf2(&v, &Matrix2::zeros()).is_none());
+    }
+}
