@@ -7,3 +7,5 @@
 //! the FastSLAM engine, the SLAM controller and the `khepera` command-line tool.
 
 pub use khepera_protocol as protocol;
+
+pub mod fastslam;

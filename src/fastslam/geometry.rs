@@ -34,7 +34,7 @@ pub fn randn<R: Rng + ?Sized>(rng: &mut R) -> f64 {
 /// positive definite.
 pub fn gaussian_log_pdf2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
     let det = s.determinant();
-    if !(det > 0.0) || !det.is_finite() {
+    if det.is_nan() || det <= 0.0 || !det.is_finite() {
         return None;
     }
     let inv = s.try_inverse()?;
@@ -76,7 +76,9 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
 
 /// Mean of angles (weighted), via the mean of unit vectors.
 pub fn circular_mean(angles_weights: impl Iterator<Item = (f64, f64)>) -> f64 {
-    let (s, c) = angles_weights.fold((0.0, 0.0), |(s, c), (a, w)| (s + w * a.sin(), c + w * a.cos()));
+    let (s, c) = angles_weights.fold((0.0, 0.0), |(s, c), (a, w)| {
+        (s + w * a.sin(), c + w * a.cos())
+    });
     s.atan2(c)
 }
 
@@ -97,7 +99,11 @@ mod tests {
             (7.0, 7.0 - 2.0 * PI),
         ];
         for (input, want) in cases {
-            assert!((wrap_angle(input) - want).abs() < 1e-12, "wrap({input}) = {}", wrap_angle(input));
+            assert!(
+                (wrap_angle(input) - want).abs() < 1e-12,
+                "wrap({input}) = {}",
+                wrap_angle(input)
+            );
         }
     }
 

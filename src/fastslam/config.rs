@@ -1,0 +1,115 @@
+//! Filter configuration and its validation.
+
+use super::resample::ResampleMode;
+use super::FastSlamError;
+
+/// FastSLAM variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Algorithm {
+    /// FastSLAM 1.0: poses sampled from the motion model, weight = measurement likelihood.
+    FastSlam1,
+    /// FastSLAM 2.0: poses sampled from a proposal that includes the step's measurements.
+    FastSlam2,
+}
+
+/// How observations are matched to landmarks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Association {
+    /// The observation carries the landmark's id (simulators).
+    Known,
+    /// Per particle, the most likely landmark, or a new one when no likelihood beats `p0`.
+    MaximumLikelihood,
+}
+
+/// The region in which a landmark should have been seen: used to decrement existence counters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerceptualRange {
+    /// Landmarks nearer than this are not expected to be seen.
+    pub min_range: f64,
+    /// Landmarks farther than this are not expected to be seen.
+    pub max_range: f64,
+    /// Half the field of view around the heading, rad (π for all directions).
+    pub half_fov: f64,
+}
+
+impl PerceptualRange {
+    /// Whether a landmark with predicted `(range, bearing)` should have been observed.
+    pub fn contains(&self, range: f64, bearing: f64) -> bool {
+        range >= self.min_range && range <= self.max_range && bearing.abs() <= self.half_fov
+    }
+}
+
+/// Everything the filter can be tuned by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Number of particles M.
+    pub particles: usize,
+    /// FastSLAM 1.0 or 2.0.
+    pub algorithm: Algorithm,
+    /// Known or maximum-likelihood data association.
+    pub association: Association,
+    /// New-landmark likelihood `p0` (a density in the measurement's units): an observation whose
+    /// best correspondence is less likely than this starts a new landmark.
+    pub new_landmark_likelihood: f64,
+    /// Candidates whose squared Mahalanobis distance exceeds this are not considered at all
+    /// (a cheap gate in front of the likelihoods; 4σ ≈ 16–25).
+    pub gate_chi2: f64,
+    /// When to resample.
+    pub resample: ResampleMode,
+    /// Negative evidence: when set, a landmark inside this range but not observed in an update
+    /// loses one count and is removed below zero. `None` disables removal.
+    pub perceptual_range: Option<PerceptualRange>,
+    /// Keep every update's particle cloud (poses and weights) for plotting.
+    pub keep_clouds: bool,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            particles: 100,
+            algorithm: Algorithm::FastSlam1,
+            association: Association::MaximumLikelihood,
+            new_landmark_likelihood: 1e-3,
+            gate_chi2: 25.0,
+            resample: ResampleMode::EffectiveBelow(0.75),
+            perceptual_range: None,
+            keep_clouds: false,
+        }
+    }
+}
+
+impl Config {
+    /// Checks the values; the error names the bad field.
+    pub fn validate(&self) -> Result<(), FastSlamError> {
+        let bad = |what: &str| Err(FastSlamError::InvalidConfig(what.to_string()));
+        if self.particles == 0 || self.particles > 10_000_000 {
+            return bad("particles must be in 1..=10^7");
+        }
+        if self.new_landmark_likelihood.is_nan()
+            || self.new_landmark_likelihood <= 0.0
+            || !self.new_landmark_likelihood.is_finite()
+        {
+            return bad("new_landmark_likelihood (p0) must be a positive finite number");
+        }
+        if self.gate_chi2.is_nan() || self.gate_chi2 <= 0.0 {
+            return bad("gate_chi2 must be positive");
+        }
+        if let ResampleMode::EffectiveBelow(f) = self.resample {
+            if !(0.0..=1.0).contains(&f) {
+                return bad("the effective-sample-size fraction must be in 0..=1");
+            }
+        }
+        if let Some(p) = self.perceptual_range {
+            let ordered = p.max_range.partial_cmp(&p.min_range);
+            if !matches!(
+                ordered,
+                Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
+            ) || p.half_fov.is_nan()
+                || p.half_fov < 0.0
+            {
+                return bad("perceptual range: need min_range <= max_range and half_fov >= 0");
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,78 @@
+//! Estimates read off the particle set.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::filter::{FastSlam, Particle};
+use super::geometry::{circular_mean, pose_error, Pose};
+use super::map::Landmark;
+use super::motion::MotionModel;
+
+impl<M: MotionModel> FastSlam<M> {
+    /// The weighted-mean pose (heading by the circular mean).
+    pub fn mean_pose(&self) -> Pose {
+        let ps = self.particles();
+        let (mut x, mut y) = (0.0, 0.0);
+        for p in ps {
+            let w = p.log_weight.exp();
+            x += w * p.pose.x;
+            y += w * p.pose.y;
+        }
+        let th = circular_mean(ps.iter().map(|p| (p.pose.z, p.log_weight.exp())));
+        Vector3::new(x, y, th)
+    }
+
+    /// The weighted covariance of the particles' poses about [`mean_pose`](Self::mean_pose).
+    pub fn pose_covariance(&self) -> Matrix3<f64> {
+        let mean = self.mean_pose();
+        self.particles().iter().fold(Matrix3::zeros(), |acc, p| {
+            let e = pose_error(&p.pose, &mean);
+            acc + e * e.transpose() * p.log_weight.exp()
+        })
+    }
+
+    /// Index of the particle with the largest weight (the first one on ties).
+    pub fn best_index(&self) -> usize {
+        let mut best = 0;
+        for (i, p) in self.particles().iter().enumerate() {
+            if p.log_weight > self.particles()[best].log_weight {
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// The particle with the largest weight.
+    pub fn best_particle(&self) -> &Particle {
+        &self.particles()[self.best_index()]
+    }
+
+    /// The best particle's landmarks `(id, landmark)` with covariances and existence counts.
+    pub fn best_map(&self) -> Vec<(usize, Landmark)> {
+        self.best_particle()
+            .map
+            .iter()
+            .map(|(id, l)| (id, *l))
+            .collect()
+    }
+
+    /// The merged map: the best particle's landmarks that were observed at least `min_observed`
+    /// times (1 keeps all). Landmark ids differ between particles under unknown association, so
+    /// merging across particles would need a clustering step; the best particle's map is the
+    /// estimate FastSLAM papers report.
+    pub fn merged_map(&self, min_observed: u32) -> Vec<(usize, Landmark)> {
+        self.best_map()
+            .into_iter()
+            .filter(|(_, l)| l.observed >= min_observed)
+            .collect()
+    }
+
+    /// Mean number of landmarks per particle.
+    pub fn mean_landmark_count(&self) -> f64 {
+        let n = self.particles().len().max(1) as f64;
+        self.particles()
+            .iter()
+            .map(|p| p.map.len() as f64)
+            .sum::<f64>()
+            / n
+    }
+}

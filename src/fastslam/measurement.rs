@@ -1,0 +1,140 @@
+//! The range-bearing measurement model `z = g(m, s) + ε`, `ε ~ N(0, R)`.
+
+use nalgebra::{Matrix2, Matrix2x3, Vector2};
+
+use super::geometry::{wrap_angle, Pose};
+
+/// One range-bearing observation; the bearing is relative to the robot's heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// `(range, bearing)`, in the units of the poses and radians.
+    pub z: Vector2<f64>,
+    /// The landmark's identity when the data association is known (simulators), else `None`.
+    pub id: Option<usize>,
+}
+
+impl Observation {
+    /// An observation of an unknown landmark.
+    pub fn new(range: f64, bearing: f64) -> Self {
+        Self {
+            z: Vector2::new(range, bearing),
+            id: None,
+        }
+    }
+
+    /// An observation of landmark `id` (known data association).
+    pub fn with_id(range: f64, bearing: f64, id: usize) -> Self {
+        Self {
+            z: Vector2::new(range, bearing),
+            id: Some(id),
+        }
+    }
+}
+
+/// The range-bearing sensor at the pose's position, with measurement noise covariance `r`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RangeBearing {
+    /// Measurement noise covariance `R` over `(range, bearing)`.
+    pub r: Matrix2<f64>,
+}
+
+/// The prediction of one landmark's measurement with its Jacobians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prediction {
+    /// Predicted `(range, bearing)`.
+    pub z: Vector2<f64>,
+    /// `∂g/∂m`, with respect to the landmark position.
+    pub h_m: Matrix2<f64>,
+    /// `∂g/∂s`, with respect to the pose.
+    pub h_s: Matrix2x3<f64>,
+}
+
+impl RangeBearing {
+    /// A sensor with independent range and bearing noise of the given standard deviations.
+    pub fn from_std(sigma_range: f64, sigma_bearing: f64) -> Self {
+        Self {
+            r: Matrix2::new(sigma_range.powi(2), 0.0, 0.0, sigma_bearing.powi(2)),
+        }
+    }
+
+    /// `g(m, s)` and its Jacobians; `None` when the landmark sits on the sensor (range 0).
+    pub fn predict(&self, pose: &Pose, landmark: &Vector2<f64>) -> Option<Prediction> {
+        let dx = landmark.x - pose.x;
+        let dy = landmark.y - pose.y;
+        let q = dx * dx + dy * dy;
+        if q.is_nan() || q <= 1e-18 || !q.is_finite() {
+            return None;
+        }
+        let d = q.sqrt();
+        let z = Vector2::new(d, wrap_angle(dy.atan2(dx) - pose.z));
+        let h_m = Matrix2::new(dx / d, dy / d, -dy / q, dx / q);
+        let h_s = Matrix2x3::new(-dx / d, -dy / d, 0.0, dy / q, -dx / q, -1.0);
+        Some(Prediction { z, h_m, h_s })
+    }
+
+    /// The innovation `z − ẑ` with the bearing wrapped to `(-π, π]`.
+    pub fn innovation(z: &Vector2<f64>, z_hat: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(z.x - z_hat.x, wrap_angle(z.y - z_hat.y))
+    }
+
+    /// `g⁻¹(z, s)`: the landmark position that would produce `z` from `pose`.
+    pub fn inverse(&self, pose: &Pose, z: &Vector2<f64>) -> Vector2<f64> {
+        let a = pose.z + z.y;
+        Vector2::new(pose.x + z.x * a.cos(), pose.y + z.x * a.sin())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn predict_and_inverse_roundtrip() {
+        let s = RangeBearing::from_std(0.1, 0.01);
+        let cases = [
+            (Vector3::new(0.0, 0.0, 0.0), Vector2::new(3.0, 4.0)),
+            (Vector3::new(1.0, -2.0, 3.0), Vector2::new(-5.0, 0.5)),
+            (Vector3::new(-1.0, 1.0, -3.1), Vector2::new(-1.0, 0.99)),
+        ];
+        for (pose, lm) in cases {
+            let p = s.predict(&pose, &lm).unwrap();
+            let back = s.inverse(&pose, &p.z);
+            assert!((back - lm).norm() < 1e-9, "{pose:?} {lm:?}");
+        }
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let s = RangeBearing::from_std(0.1, 0.01);
+        let pose = Vector3::new(0.3, -0.2, 0.7);
+        let lm = Vector2::new(2.0, 1.5);
+        let p = s.predict(&pose, &lm).unwrap();
+        let e = 1e-6;
+        for i in 0..2 {
+            let mut d = Vector2::zeros();
+            d[i] = e;
+            let num = RangeBearing::innovation(
+                &s.predict(&pose, &(lm + d)).unwrap().z,
+                &s.predict(&pose, &(lm - d)).unwrap().z,
+            ) / (2.0 * e);
+            assert!((num - p.h_m.column(i)).norm() < 1e-6);
+        }
+        for i in 0..3 {
+            let mut d = Vector3::zeros();
+            d[i] = e;
+            let num = RangeBearing::innovation(
+                &s.predict(&(pose + d), &lm).unwrap().z,
+                &s.predict(&(pose - d), &lm).unwrap().z,
+            ) / (2.0 * e);
+            assert!((num - p.h_s.column(i)).norm() < 1e-6);
+        }
+        assert!(s.predict(&pose, &Vector2::new(pose.x, pose.y)).is_none());
+    }
+
+    #[test]
+    fn innovation_wraps_bearing() {
+        let v = RangeBearing::innovation(&Vector2::new(1.0, 3.1), &Vector2::new(1.0, -3.1));
+        assert!((v.y - (6.2 - std::f64::consts::TAU)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,62 @@
+//! # FastSLAM 1.0 and 2.0, generic over the robot
+//!
+//! A Rao-Blackwellised particle filter for landmark SLAM (Montemerlo et al. 2002, 2003): each
+//! particle holds a pose and its own map of 2×2 landmark EKFs. The robot enters through a
+//! [`MotionModel`] (differential drive for the Khepera, Ackermann for Victoria Park, a bicycle
+//! for Bailey's simulator, a unicycle for PythonRobotics, world-frame pose increments for the
+//! report's synthetic data); measurements are range and bearing ([`RangeBearing`]).
+//!
+//! * data association known (the observation carries an id) or maximum likelihood with a
+//!   new-landmark likelihood `p0` ([`Association`]);
+//! * existence counters with negative evidence inside a [`PerceptualRange`];
+//! * importance weights in the log domain, normalised by log-sum-exp;
+//! * systematic resampling always, never, or below an effective sample size ([`ResampleMode`]);
+//! * maps are persistent trees ([`LandmarkMap`]): resampling copies a particle in O(1) and an
+//!   update copies O(log K) nodes per touched landmark.
+//!
+//! Cost per observation and particle: O(log K) with known association; maximum-likelihood
+//! association scans the particle's K landmarks (a cheap Euclidean bound first, the Mahalanobis
+//! gate and likelihood only for the survivors), so it is O(K). Negative evidence is also an O(K)
+//! scan per particle and update when enabled.
+//!
+//! ```
+//! use khepera::fastslam::{
+//!     Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing, ResampleMode, WheelTravel,
+//! };
+//! use rand::{rngs::StdRng, SeedableRng};
+//!
+//! let motion = DiffDrive { wheel_base: 53.0, noise_per_mm: 0.05, noise_floor_mm: 0.1 };
+//! let sensor = RangeBearing::from_std(3.0, 5f64.to_radians()); // mm, rad
+//! let config = Config { particles: 50, resample: ResampleMode::EffectiveBelow(0.5), ..Config::default() };
+//! let mut slam = FastSlam::new(motion, sensor, config, Pose::new(0.0, 0.0, 0.0)).unwrap();
+//! let mut rng = StdRng::seed_from_u64(7);
+//! for _ in 0..10 {
+//!     let u = WheelTravel { left: 10.0, right: 10.0 };
+//!     slam.step(&u, &[Observation::new(40.0, 0.3)], &mut rng);
+//! }
+//! let pose = slam.mean_pose();
+//! assert!((pose.x - 100.0).abs() < 20.0);
+//! assert!(!slam.best_map().is_empty());
+//! ```
+
+mod config;
+mod error;
+mod estimate;
+mod filter;
+mod geometry;
+mod map;
+mod measurement;
+mod motion;
+mod resample;
+
+pub use config::{Algorithm, Association, Config, PerceptualRange};
+pub use error::FastSlamError;
+pub use filter::{Cloud, FastSlam, Particle, StepInfo};
+pub use geometry::{circular_mean, gaussian_log_pdf2, log_sum_exp, pose_error, wrap_angle, Pose};
+pub use map::{Iter, Landmark, LandmarkMap, MAX_ID};
+pub use measurement::{Observation, Prediction, RangeBearing};
+pub use motion::{
+    Ackermann, Bicycle, DiffDrive, MotionModel, PoseIncrement, SteerControl, Unicycle,
+    VelocityControl, WheelTravel,
+};
+pub use resample::{effective_sample_size, systematic, ResampleMode};
