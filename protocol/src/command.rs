@@ -390,10 +390,13 @@ fn check_profile(side: &'static str, p: &WheelProfile) -> Result<(), RangeError>
     )
 }
 
-/// True when `order` is a turret order we can carry: an upper-case letter, then printable ASCII.
+/// True when `order` is a turret order we can carry: an upper-case letter, then printable ASCII,
+/// not ending in a space (the parser trims trailing spaces, so such an order would not survive a
+/// round trip).
 fn valid_turret_order(order: &str) -> bool {
     order.len() <= MAX_TURRET_ORDER_LEN
         && order.as_bytes().first().is_some_and(u8::is_ascii_uppercase)
+        && !order.ends_with(' ')
         && order.bytes().all(|b| (0x20..=0x7e).contains(&b))
 }
 
@@ -540,7 +543,8 @@ impl Command {
                 } else {
                     Err(RangeError {
                         command: "T",
-                        field: "order (an upper-case letter, then printable ASCII)",
+                        field:
+                            "order (an upper-case letter, then printable ASCII, no trailing space)",
                         value: order.len() as i64,
                         min: 1,
                         max: MAX_TURRET_ORDER_LEN as i64,

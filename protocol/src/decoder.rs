@@ -12,7 +12,8 @@ pub const DEFAULT_MAX_LINE: usize = 256;
 ///
 /// CR, LF and CR LF all end a line; empty lines are skipped. A line longer than the limit is
 /// discarded up to its terminator and reported once as [`LineError::TooLong`]; a line holding a
-/// byte outside printable ASCII is reported as [`LineError::NotAscii`]. Decoding then resumes at
+/// byte outside printable ASCII (0x20..=0x7e; tabs and other control bytes included) is reported
+/// as [`LineError::NotAscii`]. Decoding then resumes at
 /// the next line: one bad line never costs the following ones.
 ///
 /// ```
@@ -46,7 +47,8 @@ impl LineDecoder {
         LineDecoder {
             max_line,
             input: VecDeque::new(),
-            line: Vec::with_capacity(max_line),
+            // Not `with_capacity(max_line)`: a huge limit must not allocate (or abort) up front.
+            line: Vec::new(),
             length: 0,
             bad_byte: None,
         }

@@ -88,7 +88,8 @@ pub enum LineError {
         /// How many bytes the line had in all.
         length: usize,
     },
-    /// The line held a byte that is not printable ASCII (or a tab).
+    /// The line held a byte outside printable ASCII 0x20..=0x7e (a tab or any other control
+    /// byte, or a byte of 0x7f and above).
     #[error("line has a non-ASCII or control byte 0x{byte:02x} at offset {offset}")]
     NotAscii {
         /// The first offending byte.
