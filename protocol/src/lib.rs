@@ -35,6 +35,7 @@ pub mod error;
 mod fields;
 pub mod response;
 pub mod units;
+pub mod vectors;
 
 pub use command::{Command, CommandKind, Eol, LedAction, Profile, Tool, WheelProfile};
 pub use decoder::{LineDecoder, DEFAULT_MAX_LINE};
