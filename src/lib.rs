@@ -8,4 +8,6 @@
 
 pub use khepera_protocol as protocol;
 
+pub mod client;
+
 pub mod fastslam;

@@ -1,0 +1,474 @@
+//! [`Client`]: the blocking client over any [`Transport`].
+
+use std::io;
+use std::time::{Duration, Instant};
+
+use khepera_protocol::{Command, LedAction, LineError, Profile, Response, Tool};
+
+use super::engine::{classify, ClientConfig, Engine, Exchange, Line, Step};
+use super::error::{ClientError, Result};
+use super::idempotency::{idempotency, Idempotency};
+use super::transport::Transport;
+use super::typed::{typed_api, unexpected, MotionStatus, Version, Wheels};
+
+/// Size of one read from the transport.
+const CHUNK: usize = 512;
+/// Most lines a multi-line reply may hold before the client stops collecting.
+pub const MAX_REPLY_LINES: usize = 2000;
+
+/// A line of a multi-line reply (a tool's output, or whatever a raw line got back).
+pub type RawLine = std::result::Result<String, LineError>;
+
+/// A blocking Khepera client over a [`Transport`].
+///
+/// Every call sends one command, waits for its reply within the command's timeout, checks the
+/// reply's letter and shape and returns a typed value, or a [`ClientError`]. Idempotent commands
+/// are retried after a missing, garbled or mismatched reply (draining the line first); others are
+/// sent once (see [`crate::client::idempotency()`]).
+#[derive(Debug)]
+pub struct Client<T> {
+    transport: T,
+    engine: Engine,
+    buf: Vec<u8>,
+}
+
+impl<T: Transport> Client<T> {
+    /// A client on `transport`. With [`ClientConfig::flush_on_open`] (the default) it first sends
+    /// an empty line and drains stale input such as the reset banner.
+    pub fn new(transport: T, config: ClientConfig) -> Result<Client<T>> {
+        let flush = config.flush_on_open;
+        let mut client = Client {
+            transport,
+            engine: Engine::new(config),
+            buf: vec![0; CHUNK],
+        };
+        if flush {
+            client.flush().map_err(|source| ClientError::Io {
+                command: "open".into(),
+                source,
+            })?;
+        }
+        Ok(client)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ClientConfig {
+        &self.engine.config
+    }
+
+    /// The configuration, to change retries or timeouts between calls.
+    pub fn config_mut(&mut self) -> &mut ClientConfig {
+        &mut self.engine.config
+    }
+
+    /// The transport.
+    pub fn transport_mut(&mut self) -> &mut T {
+        &mut self.transport
+    }
+
+    /// The transport, giving up the client.
+    pub fn into_inner(self) -> T {
+        self.transport
+    }
+
+    /// How many times the reset banner appeared after open (robot restarts seen).
+    pub fn restarts(&self) -> u32 {
+        self.engine.restarts
+    }
+
+    /// Wakes the robot with an empty line (it ignores empty lines; a partial line left in its
+    /// buffer is terminated) and drains whatever comes back until the line is quiet. A banner seen
+    /// here is expected (power-on) and not reported as a restart.
+    pub fn flush(&mut self) -> io::Result<()> {
+        let eol = self.engine.config.eol.as_bytes().to_vec();
+        let restarts = self.engine.restarts;
+        self.transport.send(&eol)?;
+        self.drain()?;
+        self.engine.banner = None;
+        self.engine.restarts = restarts;
+        Ok(())
+    }
+
+    fn drain(&mut self) -> io::Result<()> {
+        let quiet = self.engine.config.quiet_period();
+        let end = Instant::now() + self.engine.config.drain_limit;
+        loop {
+            let now = Instant::now();
+            if now >= end {
+                break;
+            }
+            let n = self.transport.recv(&mut self.buf, quiet.min(end - now))?;
+            if n == 0 {
+                break;
+            }
+            self.engine.absorb(&self.buf[..n]);
+        }
+        self.engine.drained();
+        Ok(())
+    }
+
+    fn try_reconnect(&mut self) -> bool {
+        if !self.engine.config.reconnect {
+            return false;
+        }
+        match self.transport.reconnect() {
+            Ok(()) => {
+                log::warn!("link reopened after an I/O error");
+                let ok = self.flush().is_ok();
+                self.engine.silent = 0;
+                ok
+            }
+            Err(e) => {
+                log::warn!("reconnect failed: {e}");
+                false
+            }
+        }
+    }
+
+    /// Sends a protocol command and returns its checked reply (never `Command not found` or a
+    /// `z,` error: those are errors). Tools go through [`Client::tool`].
+    pub fn execute(&mut self, command: &Command) -> Result<Response> {
+        if let Command::Tool(_) = command {
+            return Err(ClientError::Usage {
+                command: command.to_line().unwrap_or_default(),
+                problem: "a tool word has a multi-line reply: use Client::tool".into(),
+            });
+        }
+        let mut exchange = Exchange::new(&self.engine, command)?;
+        let mut step = exchange.start();
+        loop {
+            step = match step {
+                Step::Send(bytes) => match self.transport.send(&bytes) {
+                    Ok(()) => exchange.sent(Instant::now()),
+                    Err(e) => {
+                        let reconnected = self.try_reconnect();
+                        exchange.io_failed(e, reconnected)
+                    }
+                },
+                Step::Recv(deadline) => {
+                    let now = Instant::now();
+                    if now >= deadline {
+                        exchange.timed_out(&mut self.engine)
+                    } else {
+                        match self.transport.recv(&mut self.buf, deadline - now) {
+                            Ok(0) => exchange.timed_out(&mut self.engine),
+                            Ok(n) => {
+                                let bytes = self.buf[..n].to_vec();
+                                exchange.received(&mut self.engine, &bytes)
+                            }
+                            Err(e) => {
+                                let reconnected = self.try_reconnect();
+                                exchange.io_failed(e, reconnected)
+                            }
+                        }
+                    }
+                }
+                Step::Drain => match self.drain() {
+                    Ok(()) => exchange.drained(&mut self.engine),
+                    Err(e) => {
+                        let reconnected = self.try_reconnect();
+                        exchange.io_failed(e, reconnected)
+                    }
+                },
+                Step::Done(result) => {
+                    if let Err(e) = &result {
+                        log::debug!("{}: {e}", exchange.line());
+                    }
+                    return result;
+                }
+            };
+        }
+    }
+
+    /// Reads lines until `first` passes without any, or until the line has been quiet for the
+    /// quiet period after the last one; bounded in time and in lines.
+    fn collect(&mut self, first: Duration) -> io::Result<Vec<RawLine>> {
+        let quiet = self.engine.config.quiet_period();
+        let start = Instant::now();
+        let end = start + first + self.engine.config.drain_limit;
+        let mut deadline = start + first;
+        let mut lines = Vec::new();
+        loop {
+            let now = Instant::now();
+            if now >= deadline || now >= end || lines.len() >= MAX_REPLY_LINES {
+                break;
+            }
+            let n = self
+                .transport
+                .recv(&mut self.buf, deadline.min(end) - now)?;
+            if n == 0 {
+                break;
+            }
+            self.engine.silent = 0;
+            self.engine.decoder.push(&self.buf[..n]);
+            while let Some(line) = self.engine.decoder.next_line() {
+                lines.push(line);
+            }
+            if !lines.is_empty() {
+                deadline = Instant::now() + quiet;
+            }
+        }
+        self.engine.drained();
+        Ok(lines)
+    }
+
+    /// Runs a tool word and returns its output lines (multi-line, ended by a quiet line, as
+    /// kMatlab's multi-line mode). Tools are never retried. `restart` returns the banner, which is
+    /// then expected and not reported as a restart; `serial` also switches the transport's baud
+    /// rate.
+    pub fn tool(&mut self, tool: &Tool) -> Result<Vec<String>> {
+        let command = Command::Tool(tool.clone());
+        let (line, bytes) = self.engine.encode(&command)?;
+        let io_err = |source| ClientError::Io {
+            command: line.clone(),
+            source,
+        };
+        self.drain().map_err(io_err)?;
+        self.engine.banner = None;
+        self.transport.send(&bytes).map_err(io_err)?;
+        let first = self.engine.config.tool_timeout;
+        let lines = self.collect(first).map_err(io_err)?;
+        if let Tool::Serial(baud) = tool {
+            self.transport.set_baud_rate(*baud).map_err(io_err)?;
+            self.engine.config.baud = *baud;
+        }
+        if let Tool::Restart = tool {
+            self.engine.banner = None;
+        }
+        if lines.is_empty() && !matches!(tool, Tool::Serial(_)) {
+            self.engine.silent = self.engine.silent.saturating_add(1);
+            return Err(ClientError::Timeout {
+                command: line,
+                timeout: first,
+                attempts: 1,
+            });
+        }
+        Ok(lines
+            .into_iter()
+            .map(|l| l.unwrap_or_else(|e| format!("<{e}>")))
+            .collect())
+    }
+
+    /// Sends `line` verbatim (plus the terminator) and returns every line that comes back until
+    /// the link is quiet: for consoles and for checking how the robot answers malformed input.
+    /// No check, no retry; an empty vector means nothing came back.
+    pub fn raw(&mut self, line: &[u8]) -> Result<Vec<RawLine>> {
+        let name = String::from_utf8_lossy(line).into_owned();
+        let io_err = |source| ClientError::Io {
+            command: name.clone(),
+            source,
+        };
+        self.drain().map_err(io_err)?;
+        let mut bytes = line.to_vec();
+        bytes.extend_from_slice(self.engine.config.eol.as_bytes());
+        self.transport.send(&bytes).map_err(io_err)?;
+        let first = self.engine.config.timeout_for(&Command::ReadProximity);
+        self.collect(first).map_err(io_err)
+    }
+
+    /// Sends bytes verbatim (no terminator added) and collects the lines that come back, like
+    /// [`Client::raw`]. For framing checks (CR, LF, CR LF) and resynchronisation after garbage.
+    pub fn raw_bytes(&mut self, bytes: &[u8]) -> Result<Vec<RawLine>> {
+        let name = String::from_utf8_lossy(bytes).into_owned();
+        let io_err = |source| ClientError::Io {
+            command: name.clone(),
+            source,
+        };
+        self.drain().map_err(io_err)?;
+        self.transport.send(bytes).map_err(io_err)?;
+        let first = self.engine.config.timeout_for(&Command::ReadProximity);
+        self.collect(first).map_err(io_err)
+    }
+
+    /// Sends all `commands` back to back, then reads their replies in order (spec 2.3: the
+    /// firmware answers pipelined commands strictly in order). Replies are matched to commands by
+    /// position and letter; no retry. See [`Client::pipeline`] for the retrying form.
+    pub fn pipeline_once(&mut self, commands: &[Command]) -> Vec<Result<Response>> {
+        let mut results: Vec<Option<Result<Response>>> =
+            (0..commands.len()).map(|_| None).collect();
+        let mut bytes = Vec::new();
+        let mut lines = Vec::new();
+        for (i, c) in commands.iter().enumerate() {
+            match self.engine.encode(c) {
+                Ok(_) if c.kind().is_none() => {
+                    results[i] = Some(Err(ClientError::Usage {
+                        command: c.to_line().unwrap_or_default(),
+                        problem: "tools cannot be pipelined".into(),
+                    }))
+                }
+                Ok((line, b)) => {
+                    bytes.extend_from_slice(&b);
+                    lines.push((i, line));
+                }
+                Err(e) => results[i] = Some(Err(e)),
+            }
+        }
+        if let Err(source) = self.drain().and_then(|()| self.transport.send(&bytes)) {
+            for (i, line) in &lines {
+                results[*i] = Some(Err(ClientError::Io {
+                    command: line.clone(),
+                    source: io::Error::new(source.kind(), source.to_string()),
+                }));
+            }
+            return results.into_iter().flatten().collect();
+        }
+        let mut next = 0;
+        let mut deadline = Instant::now()
+            + lines
+                .iter()
+                .map(|(i, _)| self.engine.config.timeout_for(&commands[*i]))
+                .sum::<Duration>();
+        let mut io_error = None;
+        'read: while next < lines.len() {
+            let now = Instant::now();
+            if now >= deadline {
+                break;
+            }
+            let n = match self.transport.recv(&mut self.buf, deadline - now) {
+                Ok(0) => break,
+                Ok(n) => n,
+                Err(e) => {
+                    io_error = Some(e);
+                    break;
+                }
+            };
+            self.engine.silent = 0;
+            self.engine.decoder.push(&self.buf[..n]);
+            while let Some(raw) = self.engine.decoder.next_line() {
+                let (slot, line) = &lines[next];
+                let command = &commands[*slot];
+                let outcome = match classify(raw, command) {
+                    Line::Answer(r) => Ok(r),
+                    Line::NotFound => Err(ClientError::CommandNotFound {
+                        command: line.clone(),
+                    }),
+                    Line::Error(message) => Err(ClientError::Protocol {
+                        command: line.clone(),
+                        message,
+                    }),
+                    Line::Garbled { text, problem } => Err(ClientError::BadReply {
+                        command: line.clone(),
+                        reply: text,
+                        problem,
+                        attempts: 1,
+                    }),
+                    Line::Banner(text) => {
+                        self.engine.restarts += 1;
+                        for (slot, line) in &lines[next..] {
+                            results[*slot] = Some(Err(ClientError::Restarted {
+                                command: line.clone(),
+                                banner: text.clone(),
+                            }));
+                        }
+                        next = lines.len();
+                        break 'read;
+                    }
+                    Line::Stale(text) => {
+                        let later = lines[next + 1..].iter().position(|(s, _)| {
+                            Response::parse(&text).is_ok_and(|r| r.answers(&commands[*s]))
+                        });
+                        let Some(offset) = later else { continue };
+                        for (slot, line) in &lines[next..next + 1 + offset] {
+                            results[*slot] = Some(Err(ClientError::BadReply {
+                                command: line.clone(),
+                                reply: "<nothing>".into(),
+                                problem: "a later command's reply came first".into(),
+                                attempts: 1,
+                            }));
+                        }
+                        next += 1 + offset;
+                        let (slot, _) = &lines[next];
+                        Response::parse(&text)
+                            .map_err(|e| ClientError::BadReply {
+                                command: String::new(),
+                                reply: text.clone(),
+                                problem: e.to_string(),
+                                attempts: 1,
+                            })
+                            .map(|r| results[*slot] = Some(Ok(r)))
+                            .ok();
+                        next += 1;
+                        if next == lines.len() {
+                            break 'read;
+                        }
+                        continue;
+                    }
+                };
+                results[*slot] = Some(outcome);
+                next += 1;
+                deadline = Instant::now() + self.engine.config.timeout_for(command);
+                if next == lines.len() {
+                    break 'read;
+                }
+            }
+        }
+        for (slot, line) in &lines[next.min(lines.len())..] {
+            results[*slot] = Some(Err(match &io_error {
+                Some(e) => ClientError::Io {
+                    command: line.clone(),
+                    source: io::Error::new(e.kind(), e.to_string()),
+                },
+                None => ClientError::Timeout {
+                    command: line.clone(),
+                    timeout: self.engine.config.timeout_for(&commands[*slot]),
+                    attempts: 1,
+                },
+            }));
+        }
+        let _ = self.drain();
+        results
+            .into_iter()
+            .map(|r| {
+                r.unwrap_or_else(|| {
+                    Err(ClientError::Usage {
+                        command: String::new(),
+                        problem: "no result".into(),
+                    })
+                })
+            })
+            .collect()
+    }
+
+    /// [`Client::pipeline_once`], then every idempotent command whose pipelined reply was
+    /// missing, garbled or mismatched is retried alone through [`Client::execute`].
+    pub fn pipeline(&mut self, commands: &[Command]) -> Vec<Result<Response>> {
+        let mut results = self.pipeline_once(commands);
+        for (command, result) in commands.iter().zip(results.iter_mut()) {
+            let retry = matches!(
+                result,
+                Err(ClientError::Timeout { .. }
+                    | ClientError::BadReply { .. }
+                    | ClientError::CommandNotFound { .. }
+                    | ClientError::Protocol { .. })
+            ) && idempotency(command) == Idempotency::Idempotent;
+            if retry {
+                *result = self.execute(command);
+            }
+        }
+        results
+    }
+}
+
+impl<T: Transport> Client<T> {
+    typed_api!([] []);
+
+    /// Polls `K` every `poll` until both wheels are on target, for at most `limit`; returns the
+    /// last status, or a timeout error naming `K` when the move did not finish in time.
+    pub fn wait_on_target(&mut self, limit: Duration, poll: Duration) -> Result<MotionStatus> {
+        let end = Instant::now() + limit;
+        loop {
+            let status = self.motion_status()?;
+            if status.on_target() {
+                return Ok(status);
+            }
+            if Instant::now() >= end {
+                return Err(ClientError::Timeout {
+                    command: "K (waiting for on target)".into(),
+                    timeout: limit,
+                    attempts: 1,
+                });
+            }
+            std::thread::sleep(poll);
+        }
+    }
+}
