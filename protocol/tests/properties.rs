@@ -187,11 +187,9 @@ proptest! {
     ) {
         let mut decoder = LineDecoder::new(max_line);
         decoder.push(&bytes);
-        for item in decode_all(&mut decoder) {
-            if let Ok(line) = item {
-                prop_assert!(!line.is_empty() && line.len() <= max_line);
-                prop_assert!(line.bytes().all(|b| (0x20..=0x7e).contains(&b)));
-            }
+        for line in decode_all(&mut decoder).into_iter().flatten() {
+            prop_assert!(!line.is_empty() && line.len() <= max_line);
+            prop_assert!(line.bytes().all(|b| (0x20..=0x7e).contains(&b)));
         }
     }
 
