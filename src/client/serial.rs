@@ -69,13 +69,9 @@ fn classify_open_error(path: &str, err: serialport::Error) -> OpenError {
     let path = path.to_string();
     let message = err.description.clone();
     match err.kind {
-        serialport::ErrorKind::NoDevice => {
-            if message.to_ascii_lowercase().contains("busy") {
-                OpenError::Busy { path }
-            } else {
-                OpenError::NotFound { path }
-            }
-        }
+        // serialport reports EBUSY (another opener holds TIOCEXCL) as NoDevice.
+        serialport::ErrorKind::NoDevice if !message.contains("No such") => OpenError::Busy { path },
+        serialport::ErrorKind::NoDevice => OpenError::NotFound { path },
         serialport::ErrorKind::Io(io::ErrorKind::NotFound) => OpenError::NotFound { path },
         serialport::ErrorKind::Io(io::ErrorKind::PermissionDenied) => {
             OpenError::PermissionDenied { path }
