@@ -11,3 +11,4 @@ pub use khepera_protocol as protocol;
 pub mod client;
 
 pub mod fastslam;
+pub mod slam;
