@@ -214,12 +214,20 @@ impl Profile {
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Tool {
     /// `restart`: the same as a hardware reset; the banner is printed again.
+    ///
+    /// Wire: `restart\n` → the banner, ending in `Serial Communication Protocol\r\n`.
     Restart,
     /// `help` or `help <module>`: multi-line help text.
+    ///
+    /// Wire: `help\n` or `help D\n` → several lines of text.
     Help(Option<String>),
     /// `list`: multi-line list of the firmware's modules.
+    ///
+    /// Wire: `list\n` → several lines of text.
     List,
-    /// `serial <baud>`: switch the line to another baud rate.
+    /// `serial <baud>`: switch the line to another baud rate (one of [`BAUD_RATES`]).
+    ///
+    /// Wire: `serial 38400\n`; the line then runs at 38400 baud.
     Serial(u32),
 }
 
@@ -230,6 +238,8 @@ pub enum Tool {
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Command {
     /// `A,Kp,Ki,Kd` → `a`: set the speed-controller PID gains (reset values 3800, 800, 100).
+    ///
+    /// Wire: `A,3800,800,100\n` → `a\r\n`.
     SetSpeedPid {
         /// Proportional gain.
         kp: i32,
@@ -239,8 +249,12 @@ pub enum Command {
         kd: i32,
     },
     /// `B` → `b,<bios>,<protocol>`: read the software versions.
+    ///
+    /// Wire: `B\n` → `b,5.01,5.00\r\n`.
     ReadVersion,
     /// `C,left,right` → `c`: absolute position targets in pulses, |target| ≤ 2^23−2.
+    ///
+    /// Wire: `C,1000,1000\n` → `c\r\n` (drives 80 mm forward).
     SetPositionTarget {
         /// Left wheel target, pulses.
         left: i32,
@@ -248,6 +262,8 @@ pub enum Command {
         right: i32,
     },
     /// `D,left,right` → `d`: wheel speeds in pulses per 10 ms, |speed| ≤ 127.
+    ///
+    /// Wire: `D,10,-10\n` → `d\r\n`.
     SetSpeed {
         /// Left wheel speed.
         left: i32,
@@ -255,8 +271,12 @@ pub enum Command {
         right: i32,
     },
     /// `E` → `e,left,right`: read the measured wheel speeds.
+    ///
+    /// Wire: `E\n` → `e,10,10\r\n`.
     ReadSpeed,
     /// `F,Kp,Ki,Kd` → `f`: set the position-controller PID gains (reset values 3000, 20, 4000).
+    ///
+    /// Wire: `F,3000,20,4000\n` → `f\r\n`.
     SetPositionPid {
         /// Proportional gain.
         kp: i32,
@@ -266,6 +286,8 @@ pub enum Command {
         kd: i32,
     },
     /// `G,left,right` → `g`: set the 32-bit position counters, in pulses.
+    ///
+    /// Wire: `G,0,0\n` → `g\r\n`.
     SetPositionCounters {
         /// Left counter.
         left: i32,
@@ -273,17 +295,28 @@ pub enum Command {
         right: i32,
     },
     /// `H` → `h,left,right`: read the position counters.
+    ///
+    /// Wire: `H\n` → `h,1234,-5678\r\n`.
     ReadPosition,
     /// `I,channel` → `i,value`: read A/D channel 0..6 (6 = current in mA).
+    ///
+    /// Wire: `I,6\n` → `i,142\r\n`.
     ReadAnalog {
         /// The channel, 0..=6.
         channel: u8,
     },
     /// `J,ms_l,acc_l,ms_r,acc_r` or `J,ms,acc` → `j`: position-mode profile.
+    ///
+    /// Wire: `J,20,64,20,64\n` → `j\r\n` ([`Profile::PerWheel`]); `J,20,64\n` → `j\r\n`
+    /// ([`Profile::Both`]).
     SetProfile(Profile),
     /// `K` → `k,T_l,M_l,E_l,T_r,M_r,E_r`: read the motion-controller status.
+    ///
+    /// Wire: `K\n` → `k,1,1,0,1,1,0\r\n` (after a finished `C` move).
     ReadMotionStatus,
     /// `L,led,action` → `l`: LED 0 (lateral) or 1 (frontal), off/on/toggle.
+    ///
+    /// Wire: `L,1,2\n` → `l\r\n` (toggle the front LED).
     Led {
         /// The LED, 0 or 1.
         led: u8,
@@ -291,10 +324,16 @@ pub enum Command {
         action: LedAction,
     },
     /// `N` → `n,v0,…,v7`: read the 8 proximity sensors.
+    ///
+    /// Wire: `N\n` → `n,0,0,12,1023,50,3,0,0\r\n`.
     ReadProximity,
     /// `O` → `o,v0,…,v7`: read the 8 ambient-light sensors.
+    ///
+    /// Wire: `O\n` → `o,480,490,500,470,495,500,500,488\r\n`.
     ReadAmbient,
     /// `P,left,right` → `p`: raw PWM, |pwm| ≤ 255.
+    ///
+    /// Wire: `P,255,-255\n` → `p\r\n`.
     SetPwm {
         /// Left PWM.
         left: i32,
@@ -302,12 +341,16 @@ pub enum Command {
         right: i32,
     },
     /// `R,address` → `r,data`: read extension-bus byte at relative address 0..63.
+    ///
+    /// Wire: `R,0\n` → `r,255\r\n`.
     ReadBus {
         /// The relative address, 0..=63.
         address: u8,
     },
     /// `T,id,order` → `t,id,…`: pass `order` (itself a letter and comma-separated arguments,
     /// e.g. `B` or `H,0`) to turret `id` (0..=31).
+    ///
+    /// Wire: `T,1,B\n` → `t,1,b,1,0\r\n`; without that turret, e.g. `z,Turret order not supported\r\n`.
     Turret {
         /// The turret id.
         id: u8,
@@ -315,6 +358,8 @@ pub enum Command {
         order: String,
     },
     /// `W,data,address` → `w`: write a byte on the extension bus. Data first, then address.
+    ///
+    /// Wire: `W,255,63\n` → `w\r\n`.
     WriteBus {
         /// The byte to write.
         data: u8,
@@ -322,6 +367,8 @@ pub enum Command {
         address: u8,
     },
     /// A tool word: `restart`, `help [module]`, `list`, `serial <baud>` (spec 2.2).
+    ///
+    /// Wire: e.g. `list\n` → several lines of text, each ending in `\r\n`.
     Tool(Tool),
 }
 

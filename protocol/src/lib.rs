@@ -6,6 +6,10 @@
 //! One definition serves both ends of the wire: the `khepera` client and the `khepera-emu`
 //! firmware emulator.
 //!
+//! The [`vectors`] module loads the conformance vectors (`tests/data/*.vectors`, built in as
+//! [`vectors::BUILTIN`]): host bytes and the replies the robot must give, shared by this crate's
+//! tests, the emulator's tests and the client's `khepera conformance` run.
+//!
 //! This crate is pure: no I/O, no logging, no allocation beyond the lines themselves.
 //!
 //! ```

@@ -123,8 +123,12 @@ pub struct WheelStatus {
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Response {
     /// `a`, `c`, `d`, `f`, `g`, `j`, `l`, `p` or `w`: a set command was accepted.
+    ///
+    /// Wire: `d\r\n` (the reply to `D,10,10`).
     Ack(AckKind),
-    /// `b,<bios>,<protocol>`, e.g. `b,5.01,5.00`.
+    /// `b,<bios>,<protocol>`: the software versions.
+    ///
+    /// Wire: `b,5.01,5.00\r\n`.
     Version {
         /// The BIOS version text (digits, letters, `.`, `-`, `_`).
         bios: String,
@@ -132,6 +136,8 @@ pub enum Response {
         protocol: String,
     },
     /// `e,left,right`: measured wheel speeds in pulses per 10 ms.
+    ///
+    /// Wire: `e,10,-10\r\n`.
     Speed {
         /// Left wheel.
         left: i32,
@@ -139,6 +145,8 @@ pub enum Response {
         right: i32,
     },
     /// `h,left,right`: the 32-bit position counters in pulses.
+    ///
+    /// Wire: `h,1234,-5678\r\n`.
     Position {
         /// Left counter.
         left: i32,
@@ -146,8 +154,12 @@ pub enum Response {
         right: i32,
     },
     /// `i,value`: a 10-bit A/D value (channel 6: current in mA).
+    ///
+    /// Wire: `i,142\r\n`.
     Analog(u16),
     /// `k,T_l,M_l,E_l,T_r,M_r,E_r`: the motion-controller status of both wheels.
+    ///
+    /// Wire: `k,1,1,0,1,1,0\r\n` (both on target, position mode, no error).
     MotionStatus {
         /// Left wheel.
         left: WheelStatus,
@@ -155,21 +167,34 @@ pub enum Response {
         right: WheelStatus,
     },
     /// `n,v0,…,v7`: 10-bit proximity readings, sensors 0..7 (left 90° clockwise to back left).
+    ///
+    /// Wire: `n,0,0,12,1023,50,3,0,0\r\n`.
     Proximity([u16; 8]),
     /// `o,v0,…,v7`: 10-bit ambient readings (high = dark), same order.
+    ///
+    /// Wire: `o,480,490,500,470,495,500,500,488\r\n`.
     Ambient([u16; 8]),
     /// `r,data`: a byte read from the extension bus.
+    ///
+    /// Wire: `r,255\r\n`.
     BusByte(u8),
-    /// `t,<id>,<reply>`: a turret's reply, e.g. `t,1,b,1,0`; `reply` may hold commas.
+    /// `t,<id>,<reply>`: a turret's reply; `reply` may hold commas.
+    ///
+    /// Wire: `t,1,b,1,0\r\n`; an empty `reply` is written `t,1\r\n`.
     Turret {
         /// The turret id.
         id: u8,
         /// The turret's reply text after the id.
         reply: String,
     },
-    /// `Command not found`: the letter or word is not a command.
+    /// `Command not found`: the letter or word is not a command (lower-case letters included).
+    ///
+    /// Wire: `Command not found\r\n`, with no letter prefix. Parsing ignores its case.
     CommandNotFound,
-    /// `z,<message>`, e.g. `z,Protocol error` or `z,Turret order not supported`.
+    /// `z,<message>`: an error.
+    ///
+    /// Wire: `z,Protocol error\r\n` (a wrong argument count, a field that is not an integer, an
+    /// LED, channel or address out of range) or e.g. `z,Turret order not supported\r\n`.
     Error(String),
 }
 
