@@ -3,6 +3,14 @@
 
 use clap::{Parser, Subcommand};
 
+mod bridge;
+mod common;
+mod conformance;
+mod console;
+mod monitor;
+mod ports;
+mod send;
+
 /// Drive, emulate and map with a Khepera II robot.
 #[derive(Debug, Parser)]
 #[command(name = "khepera", version, about)]
@@ -20,7 +28,20 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// List serial ports (ptys such as the emulator's are not listed).
+    Ports(ports::Args),
+    /// Send command lines to the robot and print each reply.
+    Send(send::Args),
+    /// Interactive protocol console with history.
+    Console(console::Args),
+    /// Live view of encoders, speeds, proximity, ambient light and motion status.
+    Monitor(monitor::Args),
+    /// Run the conformance suite against a port (emulator or real robot).
+    Conformance(conformance::Args),
+    /// Share one serial robot with several TCP clients.
+    Bridge(bridge::Args),
+}
 
 /// Sets up `env_logger` from the verbosity flags (`RUST_LOG` still wins when set).
 pub fn init_logging(verbose: u8, quiet: bool) {
@@ -39,5 +60,12 @@ pub fn init_logging(verbose: u8, quiet: bool) {
 
 /// Runs one subcommand.
 pub fn run(command: Command) -> anyhow::Result<()> {
-    match command {}
+    match command {
+        Command::Ports(args) => ports::run(args),
+        Command::Send(args) => send::run(args),
+        Command::Console(args) => console::run(args),
+        Command::Monitor(args) => monitor::run(args),
+        Command::Conformance(args) => conformance::run(args),
+        Command::Bridge(args) => bridge::run(args),
+    }
 }

@@ -31,6 +31,8 @@
 //! On a real port: `let mut robot = khepera::client::open_serial("/dev/ttyUSB0", 9600,
 //! ClientConfig::default())?;` (see [`open_serial`]).
 
+pub mod bridge;
+pub mod conformance;
 mod engine;
 mod error;
 mod idempotency;

@@ -280,6 +280,71 @@ impl<T: Transport> Client<T> {
         self.collect(first).map_err(io_err)
     }
 
+    /// Runs one text line, as a console or the bridge gets it. A command the codec knows goes
+    /// through the checked path ([`Client::execute`], or [`Client::tool`] for a tool word);
+    /// anything else (unknown letters, wrong argument counts, values beyond the protocol's range)
+    /// is sent verbatim through [`Client::raw`], so malformed input can be tried too. Returns the
+    /// reply lines.
+    pub fn request_line(&mut self, line: &str) -> Result<Vec<String>> {
+        match Command::parse(line) {
+            Ok(Command::Tool(tool)) => self.tool(&tool),
+            Ok(command) if command.validate().is_ok() => self
+                .execute(&command)
+                .map(|r| vec![r.to_line().unwrap_or_else(|e| format!("<{e}>"))]),
+            _ => self.raw(line.as_bytes()).map(|lines| {
+                lines
+                    .into_iter()
+                    .map(|l| l.unwrap_or_else(|e| format!("<{e}>")))
+                    .collect()
+            }),
+        }
+    }
+
+    /// Low level: drains the input until the line is quiet (stale replies, a banner's tail).
+    pub fn discard_input(&mut self) -> Result<()> {
+        self.drain().map_err(|source| ClientError::Io {
+            command: "drain".into(),
+            source,
+        })
+    }
+
+    /// Low level: writes bytes verbatim, without reading anything.
+    pub fn send_bytes(&mut self, bytes: &[u8]) -> Result<()> {
+        self.transport
+            .send(bytes)
+            .map_err(|source| ClientError::Io {
+                command: String::from_utf8_lossy(bytes).into_owned(),
+                source,
+            })
+    }
+
+    /// Low level: the next line within `timeout` (`None` if none came), unchecked.
+    pub fn read_line(&mut self, timeout: Duration) -> Result<Option<RawLine>> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(line) = self.engine.decoder.next_line() {
+                return Ok(Some(line));
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            match self.transport.recv(&mut self.buf, deadline - now) {
+                Ok(0) => return Ok(None),
+                Ok(n) => {
+                    self.engine.silent = 0;
+                    self.engine.decoder.push(&self.buf[..n]);
+                }
+                Err(source) => {
+                    return Err(ClientError::Io {
+                        command: "read".into(),
+                        source,
+                    })
+                }
+            }
+        }
+    }
+
     /// Sends all `commands` back to back, then reads their replies in order (spec 2.3: the
     /// firmware answers pipelined commands strictly in order). Replies are matched to commands by
     /// position and letter; no retry. See [`Client::pipeline`] for the retrying form.

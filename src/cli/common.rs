@@ -1,0 +1,95 @@
+//! The connection flags every robot-facing subcommand shares, and the line handler of `send`,
+//! `console` and `bridge`.
+
+use std::net::TcpStream;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use clap::ValueEnum;
+use khepera::client::{
+    Client, ClientConfig, LoggingTransport, ReplayTransport, SerialTransport, Transport,
+};
+use khepera::protocol::Eol;
+
+/// A transport of any kind, chosen at run time.
+pub type AnyTransport = Box<dyn Transport + Send>;
+
+/// The command terminator flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EolArg {
+    /// `\n` (the default, what most clients send).
+    Lf,
+    /// `\r` (what RoadNarrows sends).
+    Cr,
+}
+
+/// The shared connection flags.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Connection {
+    /// Serial port (`/dev/ttyUSB0`, the emulator's pty or `--link`), `tcp:HOST:PORT` for a bridge
+    /// or the emulator's TCP listener, or `replay:FILE` to replay a session log.
+    #[arg(short, long, env = "KHEPERA_PORT")]
+    pub port: String,
+    /// Baud rate: 9600 (mode 1), 19200 (2), 38400 (3), 57600 (8) or 115200 (9).
+    #[arg(short, long, default_value_t = 9600)]
+    pub baud: u32,
+    /// Fixed part of each command's timeout, in ms (the wire time at the baud rate is added).
+    #[arg(long, default_value_t = 150)]
+    pub timeout_ms: u64,
+    /// Extra attempts for idempotent commands after a missing or bad reply.
+    #[arg(long, default_value_t = 3)]
+    pub retries: u32,
+    /// Command terminator.
+    #[arg(long, value_enum, default_value_t = EolArg::Lf)]
+    pub eol: EolArg,
+    /// Record every byte both ways, timestamped, to this session log.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Reopen the port after an I/O error (unplugged cable) and carry on.
+    #[arg(long)]
+    pub reconnect: bool,
+}
+
+impl Connection {
+    /// The client configuration these flags describe.
+    pub fn config(&self) -> ClientConfig {
+        ClientConfig {
+            retries: self.retries,
+            eol: match self.eol {
+                EolArg::Lf => Eol::Lf,
+                EolArg::Cr => Eol::Cr,
+            },
+            baud: self.baud,
+            base_timeout: Duration::from_millis(self.timeout_ms),
+            reconnect: self.reconnect,
+            ..ClientConfig::default()
+        }
+    }
+
+    fn transport(&self) -> anyhow::Result<AnyTransport> {
+        if let Some(addr) = self.port.strip_prefix("tcp:") {
+            let stream =
+                TcpStream::connect(addr).with_context(|| format!("connecting to {addr}"))?;
+            stream.set_nodelay(true)?;
+            return Ok(Box::new(stream));
+        }
+        if let Some(file) = self.port.strip_prefix("replay:") {
+            let replay = ReplayTransport::open(file)
+                .with_context(|| format!("reading the session log {file}"))?;
+            return Ok(Box::new(replay));
+        }
+        Ok(Box::new(SerialTransport::open(&self.port, self.baud)?))
+    }
+
+    /// Opens the link (and the session log, if asked) and flushes stale input.
+    pub fn connect(&self) -> anyhow::Result<Client<AnyTransport>> {
+        let mut transport = self.transport()?;
+        if let Some(path) = &self.log {
+            let logged = LoggingTransport::create(transport, path)
+                .with_context(|| format!("creating the session log {}", path.display()))?;
+            transport = Box::new(logged);
+        }
+        Client::new(transport, self.config()).with_context(|| format!("opening {}", self.port))
+    }
+}
