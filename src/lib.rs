@@ -10,5 +10,7 @@ pub use khepera_protocol as protocol;
 
 pub mod client;
 
+pub mod experiments;
 pub mod fastslam;
 pub mod slam;
+pub mod plot;

@@ -7,9 +7,11 @@ mod bridge;
 mod common;
 mod conformance;
 mod console;
+mod dataset;
 mod monitor;
 mod ports;
 mod send;
+mod synthetic;
 
 /// Drive, emulate and map with a Khepera II robot.
 #[derive(Debug, Parser)]
@@ -41,6 +43,11 @@ pub enum Command {
     Conformance(conformance::Args),
     /// Share one serial robot with several TCP clients.
     Bridge(bridge::Args),
+    /// FastSLAM on the report's synthetic data (report §5.1).
+    Synthetic(synthetic::Args),
+    /// FastSLAM on a public data set: victoria-park, bailey, python-robotics.
+    #[command(subcommand_value_name = "DATASET")]
+    Dataset(dataset::Args),
 }
 
 /// Sets up `env_logger` from the verbosity flags (`RUST_LOG` still wins when set).
@@ -67,5 +74,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Monitor(args) => monitor::run(args),
         Command::Conformance(args) => conformance::run(args),
         Command::Bridge(args) => bridge::run(args),
+        Command::Synthetic(args) => synthetic::run(args),
+        Command::Dataset(args) => dataset::run(args),
     }
 }

@@ -163,6 +163,19 @@ impl<M: MotionModel> FastSlam<M> {
         }
     }
 
+    /// Sets every particle's heading (for simulations that hand the filter the true heading,
+    /// such as Bailey's `SWITCH_HEADING_KNOWN`); FastSLAM 2.0's pending heading variance is
+    /// cleared with it.
+    pub fn override_heading(&mut self, heading: f64) {
+        for p in &mut self.particles {
+            p.pose.z = wrap_angle(heading);
+            for i in 0..3 {
+                p.pose_cov[(2, i)] = 0.0;
+                p.pose_cov[(i, 2)] = 0.0;
+            }
+        }
+    }
+
     /// One prediction then one update.
     pub fn step<R: Rng + ?Sized>(
         &mut self,

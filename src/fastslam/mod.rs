@@ -52,7 +52,10 @@ mod resample;
 pub use config::{Algorithm, Association, Config, PerceptualRange};
 pub use error::FastSlamError;
 pub use filter::{Cloud, FastSlam, Particle, StepInfo};
-pub use geometry::{circular_mean, gaussian_log_pdf2, log_sum_exp, pose_error, wrap_angle, Pose};
+pub use geometry::{
+    circular_mean, gaussian_log_pdf2, log_sum_exp, pose_error, randn, sample_gaussian3, wrap_angle,
+    Pose,
+};
 pub use map::{Iter, Landmark, LandmarkMap, MAX_ID};
 pub use measurement::{Observation, Prediction, RangeBearing};
 pub use motion::{

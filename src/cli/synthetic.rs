@@ -1,0 +1,70 @@
+//! `khepera synthetic`: the report's synthetic-data experiment (report §5.1) over seeded runs.
+
+use clap::Args as ClapArgs;
+
+use super::dataset::{AssociationArg, FilterArgs};
+use khepera::experiments::synthetic;
+use khepera::fastslam::Association;
+
+/// Arguments of `khepera synthetic`.
+#[derive(Debug, ClapArgs)]
+pub struct Args {
+    /// Number of runs (seeds `seed`, `seed+1`, …); figures are means over runs.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Data association (the report's filter: ml).
+    #[arg(long, value_enum, default_value_t = AssociationArg::Ml)]
+    pub association: AssociationArg,
+    /// Filter options.
+    #[command(flatten)]
+    pub filter: FilterArgs,
+}
+
+/// Runs `khepera synthetic`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let assoc = match args.association {
+        AssociationArg::Known => Association::Known,
+        AssociationArg::Ml => Association::MaximumLikelihood,
+    };
+    let opts = args.filter.options(100, 0.75, assoc)?;
+    let (report, trace) = synthetic::run(&opts, args.runs)?;
+    let out = args.filter.out_dir("synthetic");
+    synthetic::plot(&trace, &out)?;
+    if args.filter.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    let r = &report;
+    println!(
+        "synthetic (report §5.1): {} runs, seeds {}..{}, {} particles",
+        r.runs,
+        r.seed,
+        r.seed.wrapping_add(r.runs as u64 - 1),
+        r.particles
+    );
+    println!("  position MSE    = mean over the 30 steps of |estimated − true position|² (estimate: weighted mean)");
+    println!("  orientation MSE = mean over the 30 steps of (estimated − true heading, wrapped)², in degrees²");
+    println!("                          ours (mean)   report");
+    println!(
+        "  position MSE filtered    {:>10.4}   {:.4}",
+        r.position_mse_filtered, r.report[0]
+    );
+    println!(
+        "  position MSE dead reck.  {:>10.4}   {:.4}",
+        r.position_mse_dead_reckoning, r.report[1]
+    );
+    println!(
+        "  orient. MSE filtered     {:>10.4}   {:.4}",
+        r.orientation_mse_filtered, r.report[2]
+    );
+    println!(
+        "  orient. MSE dead reck.   {:>10.4}   {:.4}",
+        r.orientation_mse_dead_reckoning, r.report[3]
+    );
+    println!(
+        "  landmarks found {:.2} on average; exactly 3 in {}/{} runs",
+        r.landmarks_found, r.runs_with_three_landmarks, r.runs
+    );
+    println!("  plots in {}", out.display());
+    Ok(())
+}

@@ -1,0 +1,354 @@
+//! Tim Bailey's FastSLAM simulator scenario (`example_webmap`, `config.ini`): a car-like vehicle
+//! follows 17 waypoints twice at 3 m/s with a rate-limited steering controller; controls every
+//! `DT_CONTROLS`, observations of the landmarks within `MAX_RANGE` ahead of the vehicle every
+//! `DT_OBSERVE`; noises as configured.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::time::Instant;
+
+use nalgebra::Vector2;
+use rand::{rngs::StdRng, SeedableRng};
+
+use super::metrics::{landmark_rmse, nees2, rmse};
+use super::{
+    algorithm_name, association_name, p0_from_gate, read_text, ExperimentError, FilterOptions,
+    SimReport, SimTrace,
+};
+use crate::fastslam::{
+    randn, wrap_angle, Association, Bicycle, FastSlam, MotionModel, Observation, Pose,
+    RangeBearing, SteerControl,
+};
+
+/// The simulator parameters read from `config.ini`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// Speed, m/s.
+    pub v: f64,
+    /// Maximum steering angle, rad.
+    pub max_g: f64,
+    /// Maximum steering rate, rad/s.
+    pub rate_g: f64,
+    /// Wheel base, m.
+    pub wheel_base: f64,
+    /// Control interval, s.
+    pub dt_controls: f64,
+    /// Speed noise std, m/s.
+    pub sigma_v: f64,
+    /// Steering noise std, rad.
+    pub sigma_g: f64,
+    /// Observation range, m.
+    pub max_range: f64,
+    /// Observation interval, s.
+    pub dt_observe: f64,
+    /// Range noise std, m.
+    pub sigma_r: f64,
+    /// Bearing noise std, rad.
+    pub sigma_b: f64,
+    /// Waypoint switching distance, m.
+    pub at_waypoint: f64,
+    /// Loops through the waypoints.
+    pub loops: usize,
+    /// Particle count in the file.
+    pub particles: usize,
+    /// Resampling threshold on the effective sample size.
+    pub n_effective: f64,
+    /// Whether the simulator hands the particles the true heading (`SWITCH_HEADING_KNOWN`).
+    pub heading_known: bool,
+}
+
+/// The scenario: landmarks, waypoints and parameters.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// True landmarks, m.
+    pub landmarks: Vec<Vector2<f64>>,
+    /// Waypoints, m.
+    pub waypoints: Vec<Vector2<f64>>,
+    /// Parameters.
+    pub params: Params,
+}
+
+fn parse_ini(path: &Path, text: &str) -> Result<HashMap<String, f64>, ExperimentError> {
+    let mut map = HashMap::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.split('#').next().unwrap_or("").trim();
+        if t.is_empty() {
+            continue;
+        }
+        let Some((k, v)) = t.split_once('=') else {
+            return Err(ExperimentError::Parse {
+                path: path.into(),
+                line: i + 1,
+                message: format!("want KEY = VALUE: {t:?}"),
+            });
+        };
+        let v: f64 = v.trim().parse().map_err(|e| ExperimentError::Parse {
+            path: path.into(),
+            line: i + 1,
+            message: format!("value of {} is not a number: {e}", k.trim()),
+        })?;
+        map.insert(k.trim().to_string(), v);
+    }
+    Ok(map)
+}
+
+/// Landmarks and waypoints.
+type MapFile = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
+
+fn parse_map(path: &Path, text: &str) -> Result<MapFile, ExperimentError> {
+    let (mut lm, mut wp) = (Vec::new(), Vec::new());
+    let mut target: Option<(bool, usize)> = None;
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let bad = |m: String| ExperimentError::Parse {
+            path: path.into(),
+            line: i + 1,
+            message: m,
+        };
+        let f: Vec<&str> = t.split_whitespace().collect();
+        if f[0] == "lm" || f[0] == "wp" {
+            let n: usize = f
+                .get(2)
+                .and_then(|s| s.parse().ok())
+                .ok_or_else(|| bad(format!("bad header {t:?}")))?;
+            target = Some((f[0] == "lm", n.min(100_000)));
+            continue;
+        }
+        let Some((is_lm, left)) = target.as_mut() else {
+            return Err(bad("data before a `lm`/`wp` header".into()));
+        };
+        if *left == 0 {
+            return Err(bad("more rows than the header announced".into()));
+        }
+        let x: Option<Vec<f64>> = f.iter().map(|s| s.parse().ok()).collect();
+        let x = x
+            .filter(|x| x.len() == 2)
+            .ok_or_else(|| bad(format!("want two numbers: {t:?}")))?;
+        let p = Vector2::new(x[0], x[1]);
+        if *is_lm {
+            lm.push(p)
+        } else {
+            wp.push(p)
+        }
+        *left -= 1;
+    }
+    Ok((lm, wp))
+}
+
+impl Scenario {
+    /// Reads `config.ini` and `example_webmap.txt` from `dir`.
+    pub fn load(dir: &Path) -> Result<Self, ExperimentError> {
+        let ini_path = dir.join("config.ini");
+        let ini = parse_ini(&ini_path, &read_text(&ini_path)?)?;
+        let get = |k: &str| {
+            ini.get(k).copied().ok_or_else(|| ExperimentError::Parse {
+                path: ini_path.clone(),
+                line: 0,
+                message: format!("missing key {k}"),
+            })
+        };
+        let params = Params {
+            v: get("V")?,
+            max_g: get("MAXG")?,
+            rate_g: get("RATEG")?,
+            wheel_base: get("WHEELBASE")?,
+            dt_controls: get("DT_CONTROLS")?,
+            sigma_v: get("sigmaV")?,
+            sigma_g: get("sigmaG")?,
+            max_range: get("MAX_RANGE")?,
+            dt_observe: get("DT_OBSERVE")?,
+            sigma_r: get("sigmaR")?,
+            sigma_b: get("sigmaB")?,
+            at_waypoint: get("AT_WAYPOINT")?,
+            loops: get("NUMBER_LOOPS")?.clamp(1.0, 100.0) as usize,
+            particles: get("NPARTICLES")?.clamp(1.0, 1e6) as usize,
+            n_effective: get("NEFFECTIVE")?,
+            heading_known: get("SWITCH_HEADING_KNOWN")? != 0.0,
+        };
+        if !(params.dt_controls > 0.0
+            && params.dt_observe > 0.0
+            && params.v > 0.0
+            && params.wheel_base > 0.0)
+        {
+            return Err(ExperimentError::Invalid(
+                "config.ini: V, WHEELBASE, DT_CONTROLS, DT_OBSERVE must be > 0".into(),
+            ));
+        }
+        let map_path = dir.join("example_webmap.txt");
+        let (landmarks, waypoints) = parse_map(&map_path, &read_text(&map_path)?)?;
+        if waypoints.is_empty() {
+            return Err(ExperimentError::Invalid(format!(
+                "{}: no waypoints",
+                map_path.display()
+            )));
+        }
+        Ok(Self {
+            landmarks,
+            waypoints,
+            params,
+        })
+    }
+}
+
+/// One control step of the simulation.
+#[derive(Debug, Clone)]
+pub struct SimStep {
+    /// Noisy control given to the filter.
+    pub control: SteerControl,
+    /// Observations (with ids) when this step observes.
+    pub observations: Option<Vec<Observation>>,
+    /// True pose after the step.
+    pub truth: Pose,
+    /// Dead reckoning after the step.
+    pub dead_reckoning: Pose,
+}
+
+/// Simulates the vehicle along the waypoints (Bailey's `compute_steering`, `vehicle_model`,
+/// `get_observations`, `add_control_noise`, `add_observation_noise`).
+pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
+    let p = &sc.params;
+    let mut rng = StdRng::seed_from_u64(seed);
+    let exact = Bicycle {
+        wheel_base: p.wheel_base,
+        sigma_v: 0.0,
+        sigma_steer: 0.0,
+    };
+    let (mut truth, mut dr) = (Pose::zeros(), Pose::zeros());
+    let (mut g, mut iwp, mut loops_left, mut dtsum) = (0.0f64, 0usize, p.loops, 0.0);
+    let mut out = Vec::new();
+    let max_steps = 2_000_000;
+    while out.len() < max_steps {
+        let mut cwp = sc.waypoints[iwp];
+        if (cwp - truth.xy()).norm_squared() < p.at_waypoint * p.at_waypoint {
+            iwp += 1;
+            if iwp >= sc.waypoints.len() {
+                if loops_left <= 1 {
+                    break;
+                }
+                loops_left -= 1;
+                iwp = 0;
+            }
+            cwp = sc.waypoints[iwp];
+        }
+        let d = cwp - truth.xy();
+        let max_delta = p.rate_g * p.dt_controls;
+        let delta = wrap_angle(d.y.atan2(d.x) - truth.z - g).clamp(-max_delta, max_delta);
+        g = (g + delta).clamp(-p.max_g, p.max_g);
+        truth = exact.predict(
+            &truth,
+            &SteerControl {
+                v: p.v,
+                steer: g,
+                dt: p.dt_controls,
+            },
+        );
+        let control = SteerControl {
+            v: p.v + p.sigma_v * randn(&mut rng),
+            steer: g + p.sigma_g * randn(&mut rng),
+            dt: p.dt_controls,
+        };
+        dr = exact.predict(&dr, &control);
+        dtsum += p.dt_controls;
+        let observations = (dtsum >= p.dt_observe).then(|| {
+            dtsum = 0.0;
+            let (s, c) = truth.z.sin_cos();
+            sc.landmarks
+                .iter()
+                .enumerate()
+                .filter_map(|(id, lm)| {
+                    let d = lm - truth.xy();
+                    let visible = d.norm() < p.max_range && d.x * c + d.y * s > 0.0;
+                    visible.then(|| {
+                        Observation::with_id(
+                            d.norm() + p.sigma_r * randn(&mut rng),
+                            wrap_angle(d.y.atan2(d.x) - truth.z + p.sigma_b * randn(&mut rng)),
+                            id,
+                        )
+                    })
+                })
+                .collect()
+        });
+        out.push(SimStep {
+            control,
+            observations,
+            truth,
+            dead_reckoning: dr,
+        });
+    }
+    out
+}
+
+/// Runs the filter on the simulated scenario. `heading_known` overrides the file's switch.
+pub fn run(
+    sc: &Scenario,
+    opts: &FilterOptions,
+    heading_known: bool,
+) -> Result<SimTrace, ExperimentError> {
+    let p = sc.params;
+    let steps = simulate(sc, opts.seed);
+    let motion = Bicycle {
+        wheel_base: p.wheel_base,
+        sigma_v: p.sigma_v,
+        sigma_steer: p.sigma_g,
+    };
+    let sensor = RangeBearing::from_std(p.sigma_r, p.sigma_b);
+    let p0 = p0_from_gate(&sensor.r, 16.0);
+    let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::zeros())?;
+    let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x2545_f491_4f6c_dd1d);
+    let start = Instant::now();
+    let mut est = Vec::with_capacity(steps.len());
+    let mut nees = Vec::new();
+    let mut observations = 0;
+    for s in &steps {
+        slam.predict(&s.control, &mut rng);
+        if heading_known {
+            slam.override_heading(s.truth.z);
+        }
+        if let Some(obs) = &s.observations {
+            slam.update(obs, &mut rng);
+            observations += obs.len();
+            let m = slam.mean_pose();
+            let cov = slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned();
+            if let Some(v) = nees2(&(m.xy() - s.truth.xy()), &cov) {
+                nees.push(v);
+            }
+        }
+        est.push(slam.mean_pose());
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let best = slam.best_map();
+    let map: Vec<(usize, Vector2<f64>)> = best.iter().map(|(id, l)| (*id, l.mean)).collect();
+    let report = SimReport {
+        scenario: "bailey-webmap".into(),
+        pose_rmse_m: rmse(est.iter().zip(&steps).map(|(e, s)| (e.xy(), s.truth.xy()))),
+        landmark_rmse_m: landmark_rmse(&map, &sc.landmarks, opts.association == Association::Known),
+        nees_mean: if nees.is_empty() {
+            f64::NAN
+        } else {
+            nees.iter().sum::<f64>() / nees.len() as f64
+        },
+        wall_time_s: wall,
+        dead_reckoning_rmse_m: rmse(steps.iter().map(|s| (s.dead_reckoning.xy(), s.truth.xy()))),
+        landmarks: map.len(),
+        true_landmarks: sc.landmarks.len(),
+        steps: steps.len(),
+        observations,
+        resamples: slam.counters().1,
+        seed: opts.seed,
+        particles: opts.particles,
+        algorithm: algorithm_name(opts.algorithm).into(),
+        association: association_name(opts.association).into(),
+    };
+    Ok(SimTrace {
+        report,
+        truth: steps.iter().map(|s| s.truth).collect(),
+        dead_reckoning: steps.iter().map(|s| s.dead_reckoning).collect(),
+        estimate: est,
+        map: best,
+        true_landmarks: sc.landmarks.clone(),
+        waypoints: sc.waypoints.clone(),
+    })
+}

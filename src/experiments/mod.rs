@@ -1,0 +1,241 @@
+//! Scenario runners: the report's synthetic data, the PythonRobotics example, Tim Bailey's
+//! webmap simulation and the Victoria Park data set. Each returns a serialisable report whose
+//! top-level key names are relied on by scripts, and can draw SVG plots.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Matrix2, Vector2};
+use serde::Serialize;
+
+use crate::fastslam::{
+    Algorithm, Association, Config, FastSlamError, Landmark, Pose, ResampleMode,
+};
+use crate::plot::{Color, Figure};
+
+pub mod bailey;
+pub mod metrics;
+pub mod python_robotics;
+pub mod synthetic;
+pub mod victoria_park;
+
+/// Errors of the scenario runners.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// A data file could not be read.
+    #[error("cannot read {path}: {source} (pass --data DIR pointing at the data set)")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A data file is malformed.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The filter rejected its configuration.
+    #[error(transparent)]
+    Filter(#[from] FastSlamError),
+    /// A plot could not be written.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// A parameter is out of range.
+    #[error("invalid parameter: {0}")]
+    Invalid(String),
+}
+
+/// Filter options shared by the scenario runners.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterOptions {
+    /// Particle count.
+    pub particles: usize,
+    /// FastSLAM 1.0 or 2.0.
+    pub algorithm: Algorithm,
+    /// Known or maximum-likelihood association.
+    pub association: Association,
+    /// Resampling mode.
+    pub resample: ResampleMode,
+    /// Seed of every random draw (simulation and filter use streams derived from it).
+    pub seed: u64,
+}
+
+impl FilterOptions {
+    /// The engine configuration for these options with the scenario's `p0`.
+    pub fn config(&self, p0: f64) -> Config {
+        Config {
+            particles: self.particles,
+            algorithm: self.algorithm,
+            association: self.association,
+            new_landmark_likelihood: p0,
+            resample: self.resample,
+            ..Config::default()
+        }
+    }
+}
+
+/// The new-landmark likelihood `p0` equal to the density of a correct match at squared
+/// Mahalanobis distance `d2` when the innovation covariance is `2R` (a landmark seen once).
+pub fn p0_from_gate(r: &Matrix2<f64>, d2: f64) -> f64 {
+    let det = (r * 2.0).determinant().max(1e-300);
+    (-0.5 * d2).exp() / (std::f64::consts::TAU * det.sqrt())
+}
+
+/// The standard summary keys of the simulated scenarios (Bailey, PythonRobotics).
+#[derive(Debug, Clone, Serialize)]
+pub struct SimReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// RMSE of the weighted-mean position against the truth over all steps, m.
+    pub pose_rmse_m: f64,
+    /// RMSE of the best particle's landmarks against the true ones, m (known association: by
+    /// id; ML: each estimate against its nearest true landmark).
+    pub landmark_rmse_m: f64,
+    /// Mean position NEES (2 degrees of freedom: a consistent filter gives ≈ 2), over the steps
+    /// with an invertible particle covariance.
+    pub nees_mean: f64,
+    /// Wall time of the filter alone (the simulation excluded), s.
+    pub wall_time_s: f64,
+    /// RMSE of dead reckoning, m.
+    pub dead_reckoning_rmse_m: f64,
+    /// Landmarks in the best particle's map.
+    pub landmarks: usize,
+    /// True landmarks.
+    pub true_landmarks: usize,
+    /// Filter steps (controls).
+    pub steps: usize,
+    /// Observations processed.
+    pub observations: usize,
+    /// Resampling count.
+    pub resamples: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Particle count.
+    pub particles: usize,
+    /// "fastslam1" or "fastslam2".
+    pub algorithm: String,
+    /// "known" or "ml".
+    pub association: String,
+}
+
+/// A simulated run's report and what the plots need.
+#[derive(Debug, Clone)]
+pub struct SimTrace {
+    /// The figures.
+    pub report: SimReport,
+    /// True poses per step.
+    pub truth: Vec<Pose>,
+    /// Dead-reckoning poses per step.
+    pub dead_reckoning: Vec<Pose>,
+    /// Weighted-mean poses per step.
+    pub estimate: Vec<Pose>,
+    /// The best particle's map at the end.
+    pub map: Vec<(usize, Landmark)>,
+    /// True landmarks.
+    pub true_landmarks: Vec<Vector2<f64>>,
+    /// Waypoints (Bailey), if any.
+    pub waypoints: Vec<Vector2<f64>>,
+}
+
+/// Writes `paths.svg` for a simulated run: truth, dead reckoning, estimate, true and estimated
+/// landmarks with 2σ ellipses.
+pub fn plot_sim(trace: &SimTrace, dir: &Path) -> Result<(), ExperimentError> {
+    let xy = |p: &[Pose]| p.iter().map(|q| (q.x, q.y)).collect::<Vec<_>>();
+    let mut fig = Figure::new(&format!(
+        "{}: truth (black), dead reckoning (orange), FastSLAM mean (blue)",
+        trace.report.scenario
+    ))
+    .path("truth", &xy(&trace.truth), Color::BLACK)
+    .path("dead reckoning", &xy(&trace.dead_reckoning), Color::ORANGE)
+    .path("FastSLAM mean", &xy(&trace.estimate), Color::BLUE)
+    .points(
+        "true landmarks",
+        &trace.true_landmarks.iter().map(pt).collect::<Vec<_>>(),
+        Color::BLACK,
+        4,
+    )
+    .points(
+        "estimated landmarks",
+        &trace
+            .map
+            .iter()
+            .map(|(_, l)| pt(&l.mean))
+            .collect::<Vec<_>>(),
+        Color::RED,
+        3,
+    );
+    if !trace.waypoints.is_empty() {
+        fig = fig.points(
+            "waypoints",
+            &trace.waypoints.iter().map(pt).collect::<Vec<_>>(),
+            Color::GREEN,
+            3,
+        );
+    }
+    for (_, l) in &trace.map {
+        fig = fig.ellipse(pt(&l.mean), &l.cov, 2.0, Color::RED);
+    }
+    fig.save_svg(dir.join("paths.svg"))?;
+    Ok(())
+}
+
+/// `"fastslam1"` / `"fastslam2"`.
+pub fn algorithm_name(a: Algorithm) -> &'static str {
+    match a {
+        Algorithm::FastSlam1 => "fastslam1",
+        Algorithm::FastSlam2 => "fastslam2",
+    }
+}
+
+/// `"known"` / `"ml"`.
+pub fn association_name(a: Association) -> &'static str {
+    match a {
+        Association::Known => "known",
+        Association::MaximumLikelihood => "ml",
+    }
+}
+
+/// Reads a whole file with a typed error.
+pub fn read_text(path: &Path) -> Result<String, ExperimentError> {
+    std::fs::read_to_string(path).map_err(|source| ExperimentError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Parses whitespace-separated numeric rows with at least `cols` columns (blank and `#` lines
+/// skipped).
+pub fn parse_rows(path: &Path, text: &str, cols: usize) -> Result<Vec<Vec<f64>>, ExperimentError> {
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let vals: Result<Vec<f64>, _> = t.split_whitespace().map(str::parse::<f64>).collect();
+        let vals = vals.map_err(|e| ExperimentError::Parse {
+            path: path.to_path_buf(),
+            line: i + 1,
+            message: format!("not a number ({e}): {t:?}"),
+        })?;
+        if vals.len() < cols || vals.iter().any(|v| !v.is_finite()) {
+            return Err(ExperimentError::Parse {
+                path: path.to_path_buf(),
+                line: i + 1,
+                message: format!("want {cols} finite numbers, got {t:?}"),
+            });
+        }
+        rows.push(vals);
+    }
+    Ok(rows)
+}
+
+/// Converts a vector to a plot point.
+pub fn pt(v: &Vector2<f64>) -> (f64, f64) {
+    (v.x, v.y)
+}

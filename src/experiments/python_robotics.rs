@@ -1,0 +1,165 @@
+//! The PythonRobotics FastSLAM example (`SLAM/FastSLAM1/fast_slam1.py`, commit b38c510e), as
+//! specified in `shared/data/python-robotics/README.md`: 500 steps of 0.1 s, 8 landmarks
+//! observed within 20 m with their ids, noisy odometry with a yaw-rate bias.
+
+use std::time::Instant;
+
+use nalgebra::Vector2;
+use rand::{rngs::StdRng, SeedableRng};
+
+use super::metrics::{landmark_rmse, nees2, rmse};
+use super::{
+    algorithm_name, association_name, ExperimentError, FilterOptions, SimReport, SimTrace,
+};
+use crate::fastslam::{
+    randn, wrap_angle, Association, FastSlam, MotionModel, Observation, Pose, RangeBearing,
+    Unicycle, VelocityControl,
+};
+
+/// The example's landmarks, m.
+pub const LANDMARKS: [(f64, f64); 8] = [
+    (10.0, -2.0),
+    (15.0, 10.0),
+    (15.0, 15.0),
+    (10.0, 20.0),
+    (3.0, 15.0),
+    (-5.0, 20.0),
+    (-5.0, 5.0),
+    (-10.0, 15.0),
+];
+/// Time step, s.
+pub const DT: f64 = 0.1;
+/// Simulated time, s.
+pub const SIM_TIME: f64 = 50.0;
+/// Observation radius, m.
+pub const MAX_RANGE: f64 = 20.0;
+
+/// One simulated step: the odometry given to the filter and the observations.
+#[derive(Debug, Clone)]
+pub struct SimStep {
+    /// Noisy odometry.
+    pub control: VelocityControl,
+    /// Observations with ids.
+    pub observations: Vec<Observation>,
+    /// True pose after the step.
+    pub truth: Pose,
+    /// Dead-reckoning pose after the step.
+    pub dead_reckoning: Pose,
+}
+
+/// Simulates the scenario with `seed` (the simulation's own random stream).
+pub fn simulate(seed: u64) -> Vec<SimStep> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let exact = Unicycle {
+        sigma_v: 0.0,
+        sigma_omega: 0.0,
+    };
+    let (mut truth, mut dr) = (Pose::zeros(), Pose::zeros());
+    let mut time = 0.0;
+    let mut out = Vec::new();
+    while time <= SIM_TIME {
+        time += DT;
+        let (v, w) = if time <= 3.0 { (0.0, 0.0) } else { (1.0, 0.1) };
+        truth = exact.predict(
+            &truth,
+            &VelocityControl {
+                v,
+                omega: w,
+                dt: DT,
+            },
+        );
+        let mut observations = Vec::new();
+        for (id, &(lx, ly)) in LANDMARKS.iter().enumerate() {
+            let d = Vector2::new(lx - truth.x, ly - truth.y);
+            if d.norm() <= MAX_RANGE {
+                let r = d.norm() + 0.3 * randn(&mut rng);
+                let b = wrap_angle(d.y.atan2(d.x) - truth.z) + 2f64.to_radians() * randn(&mut rng);
+                observations.push(Observation::with_id(r, b, id));
+            }
+        }
+        let control = VelocityControl {
+            v: v + 0.5 * randn(&mut rng),
+            omega: w + 10f64.to_radians() * randn(&mut rng) + 0.01,
+            dt: DT,
+        };
+        dr = exact.predict(&dr, &control);
+        out.push(SimStep {
+            control,
+            observations,
+            truth,
+            dead_reckoning: dr,
+        });
+    }
+    out
+}
+
+/// The filter's motion model: noise std 1.0 m/s and 20° per second on the controls.
+pub fn motion() -> Unicycle {
+    Unicycle {
+        sigma_v: 1.0,
+        sigma_omega: 20f64.to_radians(),
+    }
+}
+
+/// The filter's sensor: std 3.0 m and 10°.
+pub fn sensor() -> RangeBearing {
+    RangeBearing::from_std(3.0, 10f64.to_radians())
+}
+
+/// Runs the filter over a simulated scenario and scores it.
+pub fn run(opts: &FilterOptions) -> Result<SimTrace, ExperimentError> {
+    let steps = simulate(opts.seed);
+    let sensor = sensor();
+    let p0 = super::p0_from_gate(&sensor.r, 16.0);
+    let mut slam = FastSlam::new(motion(), sensor, opts.config(p0), Pose::zeros())?;
+    let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x5bd1_e995);
+    let start = Instant::now();
+    let mut est = Vec::with_capacity(steps.len());
+    let mut nees = Vec::new();
+    let mut observations = 0;
+    for s in &steps {
+        slam.predict(&s.control, &mut rng);
+        slam.update(&s.observations, &mut rng);
+        observations += s.observations.len();
+        let m = slam.mean_pose();
+        let p = slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned();
+        if let Some(v) = nees2(&(m.xy() - s.truth.xy()), &p) {
+            nees.push(v);
+        }
+        est.push(m);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let truth_lm: Vec<Vector2<f64>> = LANDMARKS.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
+    let best = slam.best_map();
+    let map: Vec<(usize, Vector2<f64>)> = best.iter().map(|(id, l)| (*id, l.mean)).collect();
+    let report = SimReport {
+        scenario: "python-robotics".into(),
+        pose_rmse_m: rmse(est.iter().zip(&steps).map(|(e, s)| (e.xy(), s.truth.xy()))),
+        landmark_rmse_m: landmark_rmse(&map, &truth_lm, opts.association == Association::Known),
+        nees_mean: if nees.is_empty() {
+            f64::NAN
+        } else {
+            nees.iter().sum::<f64>() / nees.len() as f64
+        },
+        wall_time_s: wall,
+        dead_reckoning_rmse_m: rmse(steps.iter().map(|s| (s.dead_reckoning.xy(), s.truth.xy()))),
+        landmarks: map.len(),
+        true_landmarks: LANDMARKS.len(),
+        steps: steps.len(),
+        observations,
+        resamples: slam.counters().1,
+        seed: opts.seed,
+        particles: opts.particles,
+        algorithm: algorithm_name(opts.algorithm).into(),
+        association: association_name(opts.association).into(),
+    };
+    Ok(SimTrace {
+        report,
+        truth: steps.iter().map(|s| s.truth).collect(),
+        dead_reckoning: steps.iter().map(|s| s.dead_reckoning).collect(),
+        estimate: est,
+        map: best,
+        true_landmarks: truth_lm,
+        waypoints: Vec::new(),
+    })
+}

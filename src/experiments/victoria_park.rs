@@ -1,0 +1,283 @@
+//! The Victoria Park data set (ACFR; pre-extracted tree detections): Ackermann odometry with the
+//! laser offset, tree detections as range-bearing observations, GPS fixes as ground truth.
+//!
+//! GPS and the filter's frame differ by an unknown rigid transform (the filter starts at the
+//! origin with heading 0), so the accuracy figure is taken after a least-squares rigid fit of the
+//! estimated positions at the GPS times onto the GPS fixes.
+
+use std::path::Path;
+use std::time::Instant;
+
+use nalgebra::Vector2;
+use rand::{rngs::StdRng, SeedableRng};
+use serde::Serialize;
+
+use super::metrics::{fit_rigid, Rigid2};
+use super::{
+    algorithm_name, association_name, p0_from_gate, parse_rows, pt, read_text, ExperimentError,
+    FilterOptions,
+};
+use crate::fastslam::{
+    Ackermann, FastSlam, Observation, PerceptualRange, Pose, RangeBearing, SteerControl,
+};
+use crate::plot::{Color, Figure};
+
+/// The recorded data.
+#[derive(Debug, Clone)]
+pub struct Data {
+    /// `(time, speed, steering)`.
+    pub inputs: Vec<[f64; 3]>,
+    /// `(time, range, bearing in the laser frame 0..π)`.
+    pub detections: Vec<[f64; 3]>,
+    /// `(time, x, y)`.
+    pub gps: Vec<[f64; 3]>,
+}
+
+impl Data {
+    /// Reads `inputs.dat`, `measurements.dat` and `gps.dat` from `dir`.
+    pub fn load(dir: &Path) -> Result<Self, ExperimentError> {
+        let read = |name: &str, cols: usize| -> Result<Vec<[f64; 3]>, ExperimentError> {
+            let p = dir.join(name);
+            let rows = parse_rows(&p, &read_text(&p)?, cols)?;
+            Ok(rows.into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+        };
+        let data = Self {
+            inputs: read("inputs.dat", 3)?,
+            detections: read("measurements.dat", 4)?,
+            gps: read("gps.dat", 3)?,
+        };
+        if data.inputs.is_empty() {
+            return Err(ExperimentError::Invalid(format!(
+                "{}: no inputs",
+                dir.display()
+            )));
+        }
+        Ok(data)
+    }
+}
+
+/// Tuning of the Victoria Park run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VpParams {
+    /// Speed noise std, m/s.
+    pub sigma_v: f64,
+    /// Steering noise std, rad.
+    pub sigma_steer: f64,
+    /// Range noise std, m.
+    pub sigma_range: f64,
+    /// Bearing noise std, rad.
+    pub sigma_bearing: f64,
+    /// Detections outside `[min_range, max_range]` are dropped, m.
+    pub min_range: f64,
+    /// See `min_range`.
+    pub max_range: f64,
+    /// New-landmark gate: `p0` is the likelihood of a match at this squared Mahalanobis distance.
+    pub new_landmark_d2: f64,
+    /// Use negative evidence (existence counters) inside the laser's range and 180° view.
+    pub negative_evidence: bool,
+    /// Stop after this many seconds of the recording (`None`: all of it).
+    pub max_time: Option<f64>,
+}
+
+impl Default for VpParams {
+    /// RFS-SLAM's FastSLAM settings (variances 0.2, 0.025, 0.025, 0.000025; range 5..70 m).
+    fn default() -> Self {
+        Self {
+            sigma_v: 0.2f64.sqrt(),
+            sigma_steer: 0.025f64.sqrt(),
+            sigma_range: 0.025f64.sqrt(),
+            sigma_bearing: 0.000025f64.sqrt(),
+            min_range: 5.0,
+            max_range: 70.0,
+            new_landmark_d2: 16.0,
+            negative_evidence: false,
+            max_time: None,
+        }
+    }
+}
+
+/// The figures of a run (keys relied on by scripts: `rmse_gps_m`, `landmarks`, `wall_time_s`,
+/// `real_time_factor`).
+#[derive(Debug, Clone, Serialize)]
+pub struct VpReport {
+    /// RMSE of the estimated positions at the GPS times against the GPS fixes, after the rigid fit, m.
+    pub rmse_gps_m: f64,
+    /// Landmarks in the best particle's map.
+    pub landmarks: usize,
+    /// Wall time of the filter, s.
+    pub wall_time_s: f64,
+    /// Recording duration divided by wall time.
+    pub real_time_factor: f64,
+    /// Recording duration processed, s.
+    pub duration_s: f64,
+    /// GPS fixes compared.
+    pub gps_fixes: usize,
+    /// Observations processed.
+    pub observations: usize,
+    /// Scans processed.
+    pub scans: usize,
+    /// Resampling count.
+    pub resamples: usize,
+    /// Landmarks of the best map observed at least twice.
+    pub landmarks_confirmed: usize,
+    /// Particles.
+    pub particles: usize,
+    /// "fastslam1" or "fastslam2".
+    pub algorithm: String,
+    /// "known" or "ml" (always "ml" here: the data carry no ids).
+    pub association: String,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// A run's report and what the plot needs (already in the GPS frame).
+#[derive(Debug, Clone)]
+pub struct VpTrace {
+    /// The figures.
+    pub report: VpReport,
+    /// Estimated path (one point per scan), aligned.
+    pub path: Vec<Vector2<f64>>,
+    /// GPS fixes used.
+    pub gps: Vec<Vector2<f64>>,
+    /// The best map, aligned.
+    pub map: Vec<Vector2<f64>>,
+}
+
+/// Runs the filter over the recording.
+pub fn run(
+    data: &Data,
+    opts: &FilterOptions,
+    params: &VpParams,
+) -> Result<VpTrace, ExperimentError> {
+    let motion = Ackermann::victoria_park(params.sigma_v, params.sigma_steer);
+    let sensor = RangeBearing::from_std(params.sigma_range, params.sigma_bearing);
+    let mut config = opts.config(p0_from_gate(&sensor.r, params.new_landmark_d2));
+    config.association = crate::fastslam::Association::MaximumLikelihood;
+    if params.negative_evidence {
+        config.perceptual_range = Some(PerceptualRange {
+            min_range: params.min_range,
+            max_range: params.max_range,
+            half_fov: std::f64::consts::FRAC_PI_2,
+        });
+    }
+    let mut slam = FastSlam::new(motion, sensor, config, Pose::zeros())?;
+    let mut rng = StdRng::seed_from_u64(opts.seed);
+    let t0 = data.inputs[0][0];
+    let t_end = params.max_time.map_or(f64::INFINITY, |m| t0 + m);
+    let (mut i_in, mut i_det, mut i_gps) = (0usize, 0usize, 0usize);
+    let mut t_prev = t0;
+    let mut u = SteerControl {
+        v: 0.0,
+        steer: 0.0,
+        dt: 0.0,
+    };
+    let (mut est_at_gps, mut gps_used, mut path) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut observations, mut scans) = (0usize, 0usize);
+    let advance = |slam: &mut FastSlam<Ackermann>,
+                   t: f64,
+                   u: &SteerControl,
+                   t_prev: &mut f64,
+                   rng: &mut StdRng| {
+        let mut dt = t - *t_prev;
+        while dt > 1e-9 {
+            let step = dt.min(0.05);
+            slam.predict(&SteerControl { dt: step, ..*u }, rng);
+            dt -= step;
+        }
+        *t_prev = t.max(*t_prev);
+    };
+    let start = Instant::now();
+    loop {
+        let ti = data.inputs.get(i_in).map_or(f64::INFINITY, |r| r[0]);
+        let td = data.detections.get(i_det).map_or(f64::INFINITY, |r| r[0]);
+        let tg = data.gps.get(i_gps).map_or(f64::INFINITY, |r| r[0]);
+        let t = ti.min(td).min(tg);
+        if !t.is_finite() || t > t_end {
+            break;
+        }
+        if tg <= t {
+            let m = slam.mean_pose();
+            est_at_gps.push(m.xy());
+            gps_used.push(Vector2::new(data.gps[i_gps][1], data.gps[i_gps][2]));
+            i_gps += 1;
+        } else if ti <= t {
+            advance(&mut slam, ti, &u, &mut t_prev, &mut rng);
+            u = SteerControl {
+                v: data.inputs[i_in][1],
+                steer: data.inputs[i_in][2],
+                dt: 0.0,
+            };
+            i_in += 1;
+        } else {
+            advance(&mut slam, td, &u, &mut t_prev, &mut rng);
+            let mut obs = Vec::new();
+            while i_det < data.detections.len() && data.detections[i_det][0] == td {
+                let [_, r, b] = data.detections[i_det];
+                if r >= params.min_range && r <= params.max_range {
+                    obs.push(Observation::new(r, b - std::f64::consts::FRAC_PI_2));
+                }
+                i_det += 1;
+            }
+            observations += obs.len();
+            scans += 1;
+            slam.update(&obs, &mut rng);
+            path.push(slam.mean_pose().xy());
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let fit: Rigid2 = fit_rigid(&est_at_gps, &gps_used);
+    let aligned: Vec<_> = est_at_gps.iter().map(|p| fit.apply(p)).collect();
+    let rmse = super::metrics::rmse(aligned.iter().copied().zip(gps_used.iter().copied()));
+    let duration = (t_prev - t0).max(0.0);
+    let best = slam.best_map();
+    let report = VpReport {
+        rmse_gps_m: rmse,
+        landmarks: best.len(),
+        wall_time_s: wall,
+        real_time_factor: if wall > 0.0 {
+            duration / wall
+        } else {
+            f64::INFINITY
+        },
+        duration_s: duration,
+        gps_fixes: gps_used.len(),
+        observations,
+        scans,
+        resamples: slam.counters().1,
+        landmarks_confirmed: best.iter().filter(|(_, l)| l.observed >= 2).count(),
+        particles: opts.particles,
+        algorithm: algorithm_name(opts.algorithm).into(),
+        association: association_name(crate::fastslam::Association::MaximumLikelihood).into(),
+        seed: opts.seed,
+    };
+    Ok(VpTrace {
+        report,
+        path: path.iter().map(|p| fit.apply(p)).collect(),
+        gps: gps_used,
+        map: best.iter().map(|(_, l)| fit.apply(&l.mean)).collect(),
+    })
+}
+
+/// Writes `map.svg`: the aligned path, the GPS fixes and the map.
+pub fn plot(trace: &VpTrace, dir: &Path) -> Result<(), ExperimentError> {
+    Figure::new("Victoria Park: FastSLAM path (blue), GPS (green), trees (red)")
+        .path(
+            "FastSLAM",
+            &trace.path.iter().map(pt).collect::<Vec<_>>(),
+            Color::BLUE,
+        )
+        .points(
+            "GPS",
+            &trace.gps.iter().map(pt).collect::<Vec<_>>(),
+            Color::GREEN,
+            1,
+        )
+        .points(
+            "trees",
+            &trace.map.iter().map(pt).collect::<Vec<_>>(),
+            Color::RED,
+            2,
+        )
+        .save_svg(dir.join("map.svg"))?;
+    Ok(())
+}

@@ -1,0 +1,136 @@
+//! Filter invariants over every variant: weights finite and normalised after every update, the
+//! same seed gives the same result, FastSLAM 2.0 and ML association work on a simulated run.
+
+use khepera::experiments::python_robotics::{motion, sensor, simulate};
+use khepera::fastslam::{
+    Algorithm, Association, Config, FastSlam, Pose, RangeBearing, ResampleMode,
+};
+use rand::{rngs::StdRng, SeedableRng};
+
+const VARIANTS: [(Algorithm, Association, ResampleMode); 6] = [
+    (
+        Algorithm::FastSlam1,
+        Association::Known,
+        ResampleMode::EffectiveBelow(0.66),
+    ),
+    (
+        Algorithm::FastSlam1,
+        Association::MaximumLikelihood,
+        ResampleMode::Always,
+    ),
+    (
+        Algorithm::FastSlam1,
+        Association::Known,
+        ResampleMode::Never,
+    ),
+    (
+        Algorithm::FastSlam2,
+        Association::Known,
+        ResampleMode::EffectiveBelow(0.66),
+    ),
+    (
+        Algorithm::FastSlam2,
+        Association::MaximumLikelihood,
+        ResampleMode::EffectiveBelow(0.5),
+    ),
+    (
+        Algorithm::FastSlam2,
+        Association::Known,
+        ResampleMode::Always,
+    ),
+];
+
+/// Runs the first `n` steps of the PythonRobotics scenario; returns the final mean pose and the
+/// best map's means, checking the weights at every step.
+fn run(
+    alg: Algorithm,
+    assoc: Association,
+    resample: ResampleMode,
+    seed: u64,
+    n: usize,
+) -> (Pose, Vec<(usize, f64, f64)>) {
+    let steps = simulate(seed);
+    let config = Config {
+        particles: 30,
+        algorithm: alg,
+        association: assoc,
+        resample,
+        ..Config::default()
+    };
+    let mut slam = FastSlam::new(motion(), sensor(), config, Pose::zeros()).unwrap();
+    let mut rng = StdRng::seed_from_u64(seed + 1000);
+    for (i, s) in steps.iter().take(n).enumerate() {
+        slam.predict(&s.control, &mut rng);
+        let info = slam.update(&s.observations, &mut rng);
+        let w = slam.weights();
+        assert!(
+            w.iter().all(|w| w.is_finite() && *w >= 0.0),
+            "{alg:?}/{assoc:?} step {i}: {w:?}"
+        );
+        let sum: f64 = w.iter().sum();
+        assert!(
+            (sum - 1.0).abs() < 1e-9,
+            "{alg:?}/{assoc:?} step {i}: Σw = {sum}"
+        );
+        assert!(
+            info.effective_sample_size >= 1.0 - 1e-9 && info.effective_sample_size <= 30.0 + 1e-9
+        );
+        assert!(slam.mean_pose().iter().all(|v| v.is_finite()));
+    }
+    let map = slam
+        .best_map()
+        .into_iter()
+        .map(|(id, l)| (id, l.mean.x, l.mean.y))
+        .collect();
+    (slam.mean_pose(), map)
+}
+
+#[test]
+fn weights_are_finite_and_normalised_at_every_step() {
+    for (alg, assoc, res) in VARIANTS {
+        run(alg, assoc, res, 3, 120);
+    }
+}
+
+#[test]
+fn same_seed_same_result_other_seed_other_result() {
+    for (alg, assoc, res) in VARIANTS {
+        let (p1, m1) = run(alg, assoc, res, 5, 60);
+        let (p2, m2) = run(alg, assoc, res, 5, 60);
+        let (p3, _) = run(alg, assoc, res, 6, 60);
+        assert!(
+            (p1 - p2).norm() <= 1e-12 && m1.len() == m2.len(),
+            "{alg:?}/{assoc:?}"
+        );
+        for (a, b) in m1.iter().zip(&m2) {
+            assert!(a.0 == b.0 && (a.1 - b.1).abs() <= 1e-12 && (a.2 - b.2).abs() <= 1e-12);
+        }
+        assert!(
+            (p1 - p3).norm() > 1e-9,
+            "{alg:?}/{assoc:?}: seeds 5 and 6 gave the same pose"
+        );
+    }
+}
+
+#[test]
+fn a_single_particle_fastslam2_tracks() {
+    // With the simulator's true sensor noise (0.3 m, 2°) one FastSLAM 2.0 particle suffices.
+    let steps = simulate(9);
+    let config = Config {
+        particles: 1,
+        algorithm: Algorithm::FastSlam2,
+        association: Association::Known,
+        ..Config::default()
+    };
+    let sensor = RangeBearing::from_std(0.3, 2f64.to_radians());
+    let mut slam = FastSlam::new(motion(), sensor, config, Pose::zeros()).unwrap();
+    let mut rng = StdRng::seed_from_u64(9);
+    let mut sq = 0.0;
+    for s in &steps {
+        slam.step(&s.control, &s.observations, &mut rng);
+        sq += (slam.mean_pose().xy() - s.truth.xy()).norm_squared();
+    }
+    let rmse = (sq / steps.len() as f64).sqrt();
+    assert!(rmse < 1.0, "position RMSE {rmse} m");
+    assert_eq!(slam.best_map().len(), 8);
+}

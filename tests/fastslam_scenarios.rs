@@ -1,0 +1,100 @@
+//! Error bounds on the benchmark scenarios (modest particle counts to stay fast) and the
+//! report's synthetic scenario.
+
+use std::path::Path;
+
+use khepera::experiments::{bailey, python_robotics, synthetic, FilterOptions};
+use khepera::fastslam::{Algorithm, Association, ResampleMode};
+
+fn opts(
+    particles: usize,
+    algorithm: Algorithm,
+    association: Association,
+    seed: u64,
+) -> FilterOptions {
+    FilterOptions {
+        particles,
+        algorithm,
+        association,
+        resample: ResampleMode::EffectiveBelow(0.75),
+        seed,
+    }
+}
+
+fn bailey_dir() -> &'static Path {
+    Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/bailey-webmap"
+    ))
+}
+
+#[test]
+fn synthetic_finds_exactly_three_landmarks() {
+    for seed in 0..20 {
+        let trace = synthetic::run_once(
+            &opts(
+                100,
+                Algorithm::FastSlam1,
+                Association::MaximumLikelihood,
+                seed,
+            ),
+            seed,
+        )
+        .unwrap();
+        assert_eq!(trace.run.landmarks_found, 3, "seed {seed}");
+        assert!(
+            trace.run.position_mse_filtered < 1.0,
+            "seed {seed}: {:?}",
+            trace.run
+        );
+        assert_eq!(trace.clouds.len(), synthetic::STEPS);
+    }
+}
+
+#[test]
+fn bailey_error_bounds() {
+    let sc = bailey::Scenario::load(bailey_dir()).unwrap();
+    // (particles, algorithm, association, heading known, pose RMSE bound, landmark RMSE bound)
+    let cases = [
+        (20, Algorithm::FastSlam1, Association::Known, true, 1.5, 1.5),
+        (10, Algorithm::FastSlam2, Association::Known, true, 1.0, 1.0),
+        (
+            20,
+            Algorithm::FastSlam1,
+            Association::MaximumLikelihood,
+            true,
+            2.0,
+            2.0,
+        ),
+    ];
+    for (m, alg, assoc, hk, pose_max, lm_max) in cases {
+        let t = bailey::run(&sc, &opts(m, alg, assoc, 4), hk).unwrap();
+        let r = &t.report;
+        assert!(
+            r.pose_rmse_m < pose_max && r.landmark_rmse_m < lm_max,
+            "{alg:?}/{assoc:?}: {r:?}"
+        );
+        assert!(r.pose_rmse_m < r.dead_reckoning_rmse_m, "{r:?}");
+        // 30 of the 35 landmarks come into view; ML may add some duplicates after long loops.
+        let max = if assoc == Association::Known { 30 } else { 45 };
+        assert!(r.landmarks >= 25 && r.landmarks <= max, "{r:?}");
+    }
+}
+
+#[test]
+fn python_robotics_error_bounds() {
+    // (particles, algorithm, association, pose RMSE bound, landmark RMSE bound)
+    let cases = [
+        (30, Algorithm::FastSlam1, Association::Known, 1.0, 1.0),
+        (10, Algorithm::FastSlam2, Association::Known, 1.0, 1.0),
+    ];
+    for (m, alg, assoc, pose_max, lm_max) in cases {
+        let t = python_robotics::run(&opts(m, alg, assoc, 2)).unwrap();
+        let r = &t.report;
+        assert!(
+            r.pose_rmse_m < pose_max && r.landmark_rmse_m < lm_max,
+            "{alg:?}/{assoc:?}: {r:?}"
+        );
+        assert_eq!(r.landmarks, 8);
+    }
+}
