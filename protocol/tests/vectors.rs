@@ -367,3 +367,41 @@ fn wrong_vectors_are_caught() {
         );
     }
 }
+
+/// The replies the spec writes down (exact lines, first examples) satisfy their own case, and a
+/// transcript missing its last reply or carrying one more does not.
+#[test]
+fn spec_transcripts_satisfy_their_cases() {
+    let mut checked = 0;
+    for (file, vectors) in vectors::builtin().expect("built-in vectors") {
+        for case in &vectors.cases {
+            let transcript: Option<Vec<&str>> = case
+                .expectations()
+                .map(|e| match &e.reply {
+                    Reply::Exact(text) => Some(text.as_str()),
+                    Reply::Shape { examples, .. } => examples.first().map(String::as_str),
+                })
+                .collect();
+            let Some(mut transcript) = transcript else {
+                continue;
+            };
+            let name = format!("{file} {}", case.name);
+            assert_eq!(case.check_replies(&transcript), Ok(()), "{name}");
+            let last = transcript.pop().expect("every case expects a reply");
+            assert!(
+                case.check_replies(&transcript).is_err(),
+                "{name}: missing reply"
+            );
+            transcript.extend([last, last]);
+            assert!(
+                case.check_replies(&transcript).is_err(),
+                "{name}: extra reply"
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 30,
+        "only {checked} cases have a full spec transcript"
+    );
+}
