@@ -31,6 +31,7 @@
 //! On a real port: `let mut robot = khepera::client::open_serial("/dev/ttyUSB0", 9600,
 //! ClientConfig::default())?;` (see [`open_serial`]).
 
+mod asynch;
 pub mod bridge;
 pub mod conformance;
 mod engine;
@@ -43,6 +44,7 @@ mod sync;
 mod transport;
 mod typed;
 
+pub use asynch::{open_serial_async, AsyncClient};
 pub use engine::{is_banner, ClientConfig, BANNER_MARKERS};
 pub use error::{ClientError, ErrorKind, Result};
 pub use idempotency::{idempotency, Idempotency};

@@ -65,7 +65,7 @@ pub enum OpenError {
     Client(#[from] ClientError),
 }
 
-fn classify_open_error(path: &str, err: serialport::Error) -> OpenError {
+pub(crate) fn classify_open_error(path: &str, err: serialport::Error) -> OpenError {
     let path = path.to_string();
     let message = err.description.clone();
     match err.kind {
