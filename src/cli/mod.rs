@@ -10,7 +10,9 @@ mod console;
 mod dataset;
 mod monitor;
 mod ports;
+mod score;
 mod send;
+mod slam;
 mod synthetic;
 
 /// Drive, emulate and map with a Khepera II robot.
@@ -48,6 +50,10 @@ pub enum Command {
     /// FastSLAM on a public data set: victoria-park, bailey, python-robotics.
     #[command(subcommand_value_name = "DATASET")]
     Dataset(dataset::Args),
+    /// FastSLAM on the robot: drive a plan, map the arena (the report's system).
+    Slam(slam::Args),
+    /// Score a SLAM run against the emulator's ground truth.
+    Score(score::Args),
 }
 
 /// Sets up `env_logger` from the verbosity flags (`RUST_LOG` still wins when set).
@@ -76,5 +82,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bridge(args) => bridge::run(args),
         Command::Synthetic(args) => synthetic::run(args),
         Command::Dataset(args) => dataset::run(args),
+        Command::Slam(args) => slam::run(args),
+        Command::Score(args) => score::run(args),
     }
 }

@@ -9,8 +9,11 @@
 //! Modules: [`plan`] (the report's paths and plan files), [`sensor`] (weighted, look-up table,
 //! likelihood), [`world`] and [`score`] (ground truth and scores).
 
+pub mod controller;
 pub mod output;
 pub mod plan;
+pub mod plots;
 pub mod score;
 pub mod sensor;
+pub mod session;
 pub mod world;

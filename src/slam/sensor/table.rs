@@ -189,11 +189,62 @@ impl LookupTable {
         })
     }
 
-    /// Parses and validates table JSON.
+    /// Parses and validates table JSON: this format, or `khepera-emu calibrate`'s
+    /// `khepera-emu-lookup/1` (a list of cells `{ahead_mm, lateral_mm, means}`).
     pub fn from_json(text: &str) -> Result<LookupTable, String> {
-        let table: LookupTable = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let table = if value.get("format").and_then(|f| f.as_str()) == Some(EMU_FORMAT) {
+            let emu: EmuTable =
+                serde_json::from_value(value).map_err(|e| format!("{EMU_FORMAT}: {e}"))?;
+            emu.into_table()?
+        } else {
+            serde_json::from_value(value).map_err(|e| e.to_string())?
+        };
         table.validate()?;
         Ok(table)
+    }
+
+    /// The table with every grid position that is unmeasured but whose mirror image (lateral
+    /// negated) is measured filled from that image, sensors swapped left for right (0↔5, 1↔4,
+    /// 2↔3, 6↔7): the Khepera's sensor ring is symmetric about its heading. The lateral axis
+    /// grows to hold the mirrored positions. A table measured on one side only (such as a grid
+    /// from −30 to 70 mm laterally) then covers both.
+    pub fn mirrored(&self) -> LookupTable {
+        let mut lateral: Vec<f64> = self.lateral_mm.iter().flat_map(|l| [*l, -*l]).collect();
+        lateral.sort_by(f64::total_cmp);
+        lateral.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let find = |axis: &[f64], v: f64| axis.iter().position(|x| (x - v).abs() < 1e-9);
+        let swap = |k: usize| match k {
+            0..=5 => 5 - k,
+            6 => 7,
+            _ => 6,
+        };
+        let means = (0..self.ahead_mm.len())
+            .map(|i| {
+                lateral
+                    .iter()
+                    .map(|&l| {
+                        if let Some(c) =
+                            find(&self.lateral_mm, l).and_then(|j| self.means[i][j].clone())
+                        {
+                            return Some(c);
+                        }
+                        let m =
+                            find(&self.lateral_mm, -l).and_then(|j| self.means[i][j].as_ref())?;
+                        Some(
+                            (0..self.sensors.len())
+                                .map(|k| m[swap(k).min(self.sensors.len() - 1)])
+                                .collect(),
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        LookupTable {
+            lateral_mm: lateral,
+            means,
+            ..self.clone()
+        }
     }
 
     /// Writes the table as pretty JSON.
@@ -242,6 +293,70 @@ impl LookupTable {
             }
         }
         Some(out)
+    }
+}
+
+/// The format tag of `khepera-emu calibrate`'s tables.
+pub const EMU_FORMAT: &str = "khepera-emu-lookup/1";
+
+#[derive(Deserialize)]
+struct EmuCell {
+    ahead_mm: f64,
+    lateral_mm: f64,
+    means: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+struct EmuTable {
+    square_mm: Option<f64>,
+    sensors: Vec<usize>,
+    samples: Option<usize>,
+    seed: Option<u64>,
+    cells: Vec<EmuCell>,
+}
+
+impl EmuTable {
+    fn into_table(self) -> Result<LookupTable, String> {
+        if self.cells.len() > MAX_AXIS * MAX_AXIS {
+            return Err(format!("{} cells is too many", self.cells.len()));
+        }
+        let axis = |get: fn(&EmuCell) -> f64| {
+            let mut v: Vec<f64> = self
+                .cells
+                .iter()
+                .map(get)
+                .filter(|x| x.is_finite())
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            v
+        };
+        let ahead = axis(|c| c.ahead_mm);
+        let lateral = axis(|c| c.lateral_mm);
+        if ahead.len() > MAX_AXIS || lateral.len() > MAX_AXIS {
+            return Err("more than 1000 grid positions on an axis".into());
+        }
+        let mut means = vec![vec![None; lateral.len()]; ahead.len()];
+        for c in self.cells {
+            let i = ahead.iter().position(|a| (a - c.ahead_mm).abs() < 1e-9);
+            let j = lateral.iter().position(|l| (l - c.lateral_mm).abs() < 1e-9);
+            if let (Some(i), Some(j)) = (i, j) {
+                means[i][j] = c.means;
+            }
+        }
+        Ok(LookupTable {
+            format: TABLE_FORMAT.into(),
+            description: format!(
+                "converted from {EMU_FORMAT} (khepera-emu calibrate, seed {:?})",
+                self.seed
+            ),
+            obstacle_mm: self.square_mm.map(|s| [s, s]),
+            samples: self.samples,
+            sensors: self.sensors,
+            ahead_mm: ahead,
+            lateral_mm: lateral,
+            means,
+        })
     }
 }
 
@@ -397,6 +512,32 @@ pub(crate) mod tests {
             assert!(err.contains(fragment), "{fragment}: {err}");
         }
         assert!(LookupTable::from_json("{\"format\": 3}").is_err());
+    }
+
+    #[test]
+    fn emulator_format_and_mirroring() {
+        let text = r#"{"format":"khepera-emu-lookup/1","square_mm":21,"sensors":[0,1,2,3,4,5],"samples":2,"seed":1,
+            "lateral_mm":[0,10],"ahead_mm":[40,50],
+            "cells":[{"ahead_mm":40,"lateral_mm":0,"means":[1,2,3,4,5,6]},{"ahead_mm":40,"lateral_mm":10,"means":[10,20,30,40,50,60]},
+                     {"ahead_mm":50,"lateral_mm":0,"means":[0,0,0,0,0,0]},{"ahead_mm":50,"lateral_mm":10,"means":[7,7,7,7,7,9]}]}"#;
+        let t = LookupTable::from_json(text).unwrap();
+        assert_eq!(
+            (t.ahead_mm.clone(), t.lateral_mm.clone()),
+            (vec![40.0, 50.0], vec![0.0, 10.0])
+        );
+        assert_eq!(
+            t.means[0][1],
+            Some(vec![10.0, 20.0, 30.0, 40.0, 50.0, 60.0])
+        );
+        let m = t.mirrored();
+        assert_eq!(m.lateral_mm, vec![-10.0, 0.0, 10.0]);
+        assert_eq!(
+            m.means[0][0],
+            Some(vec![60.0, 50.0, 40.0, 30.0, 20.0, 10.0])
+        );
+        assert_eq!(m.means[1][0], Some(vec![9.0, 7.0, 7.0, 7.0, 7.0, 7.0]));
+        assert_eq!(m.means[0][1], t.means[0][0]);
+        m.validate().unwrap();
     }
 
     #[test]

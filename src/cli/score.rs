@@ -1,0 +1,54 @@
+//! `khepera score`: a run's map and trajectory against the emulator's ground truth.
+
+use std::path::PathBuf;
+
+use khepera::slam::score::{score_run, Score};
+use khepera::slam::world::World;
+
+/// `khepera score`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The truth CSV `khepera-emu --truth FILE` wrote.
+    #[arg(long)]
+    pub truth: PathBuf,
+    /// The world: `fig11`, `fig15`, `empty`, the obstacles JSON beside the truth file, or an ARENA file.
+    #[arg(long)]
+    pub world: String,
+    /// The run's output directory (map.json and trajectory.csv).
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Print the scores as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The scores as text, one per line.
+pub fn text(s: &Score) -> String {
+    let mm = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.1} mm"));
+    format!(
+        "pose RMSE {} (heading {}), final pose error {}\nlandmarks: {}, mean distance to their obstacle's boundary {}\nobstacles found {} of {}, false landmarks {}, near the border wall {}\nsteps matched to truth {} of {}",
+        mm(s.pose_rmse_mm),
+        s.heading_rmse_deg.map_or("n/a".to_string(), |v| format!("{v:.1}°")),
+        mm(s.final_pose_error_mm),
+        s.landmarks,
+        mm(s.landmark_error_mm),
+        s.obstacles_found,
+        s.obstacles_total,
+        s.false_landmarks,
+        s.wall_landmarks,
+        s.steps_matched,
+        s.steps_total
+    )
+}
+
+/// Runs `khepera score`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let world = World::load(&args.world)?;
+    let score = score_run(&args.truth, &world, &args.run).map_err(anyhow::Error::msg)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&score)?);
+    } else {
+        println!("{}", text(&score));
+    }
+    Ok(())
+}

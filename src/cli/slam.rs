@@ -1,0 +1,249 @@
+//! `khepera slam`: FastSLAM on a robot (or the emulator) through its serial line.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::bail;
+use clap::ValueEnum;
+use indicatif::{ProgressBar, ProgressStyle};
+use khepera::client::{Client, Transport};
+use khepera::fastslam::ResampleMode;
+use khepera::slam::controller::{self, ControllerConfig, RunRecord};
+use khepera::slam::plan::Plan;
+use khepera::slam::plots::Truth;
+use khepera::slam::score::parse_truth;
+use khepera::slam::sensor::{LikelihoodModel, LookupModel, LookupTable, SensorModel, Weighted};
+use khepera::slam::session::{save_run, summary};
+use khepera::slam::world::World;
+
+use super::common::Connection;
+
+/// The sensor model flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    /// The report's weighted average of the active front sensors (figures 11–14).
+    Weighted,
+    /// The report's look-up table (figures 15–18); needs --table.
+    Lookup,
+    /// All sensors scored against the calibrated table, interpolated; needs --table.
+    Likelihood,
+}
+
+/// The resampling flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ResampleArg {
+    /// When the effective sample size falls below half the particles.
+    Auto,
+    /// After every measurement (the report).
+    Always,
+    /// Never (the report's figures 14 and 18).
+    Never,
+}
+
+impl ResampleArg {
+    /// The filter's mode.
+    pub fn mode(self) -> ResampleMode {
+        match self {
+            ResampleArg::Auto => ResampleMode::EffectiveBelow(0.5),
+            ResampleArg::Always => ResampleMode::Always,
+            ResampleArg::Never => ResampleMode::Never,
+        }
+    }
+}
+
+/// The SLAM settings shared by `slam` and `demo`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SlamSettings {
+    /// The path: `fig11`, `fig15` (the report's) or a plan file (see the README).
+    #[arg(long, default_value = "fig11")]
+    pub plan: String,
+    /// How proximity readings become range-bearing measurements.
+    #[arg(long, value_enum, default_value_t = ModelArg::Weighted)]
+    pub sensor_model: ModelArg,
+    /// The calibrated look-up table (table.json from `khepera calibrate` or `khepera-emu calibrate`).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// Number of particles (the report used 50).
+    #[arg(long, default_value_t = 50)]
+    pub particles: usize,
+    /// When to resample.
+    #[arg(long, value_enum, default_value_t = ResampleArg::Auto)]
+    pub resample: ResampleArg,
+    /// Seed of the filter's random numbers (printed; default: from the clock).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Longest a single move may take, seconds.
+    #[arg(long, default_value_t = 30.0)]
+    pub step_timeout_s: f64,
+}
+
+/// `khepera slam`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The link to the robot.
+    #[command(flatten)]
+    pub connection: Connection,
+    /// The SLAM settings.
+    #[command(flatten)]
+    pub settings: SlamSettings,
+    /// Output directory (map.json, trajectory.csv, particles.csv, plots).
+    #[arg(long, default_value = "out/slam")]
+    pub out: PathBuf,
+    /// Ground truth for the plots: the truth CSV `khepera-emu --truth` wrote.
+    #[arg(long, requires = "world")]
+    pub truth: Option<PathBuf>,
+    /// The world of the ground truth (a name, an obstacles JSON or an ARENA file).
+    #[arg(long)]
+    pub world: Option<String>,
+}
+
+/// Everything loaded from the settings before the port is opened (so bad flags fail first).
+pub struct Prepared {
+    /// The plan.
+    pub plan: Plan,
+    /// The sensor model.
+    pub model: SensorModel,
+    /// The controller configuration.
+    pub config: ControllerConfig,
+}
+
+impl SlamSettings {
+    /// Loads the plan and the table, checks the flags.
+    pub fn prepare(&self) -> anyhow::Result<Prepared> {
+        let plan = Plan::load(&self.plan)?;
+        let table = |model: &str| -> anyhow::Result<LookupTable> {
+            let Some(path) = &self.table else {
+                bail!("--sensor-model {model} needs --table FILE (make one with `khepera calibrate` on a robot or `khepera-emu calibrate`)");
+            };
+            Ok(LookupTable::load(path)?.mirrored())
+        };
+        let model = match self.sensor_model {
+            ModelArg::Weighted => SensorModel::Weighted(Weighted::report()),
+            ModelArg::Lookup => SensorModel::Lookup(LookupModel::report(table("lookup")?)),
+            ModelArg::Likelihood => {
+                let m = LikelihoodModel::new(&table("likelihood")?, 2.0);
+                if m.hypotheses() == 0 {
+                    bail!("the table has no 2 × 2 block of measured cells to interpolate between");
+                }
+                SensorModel::Likelihood(Box::new(m))
+            }
+        };
+        if !(1..=100_000).contains(&self.particles) {
+            bail!("--particles {} is not in 1..=100000", self.particles);
+        }
+        if !(self.step_timeout_s > 0.0 && self.step_timeout_s <= 3600.0) {
+            bail!(
+                "--step-timeout-s {} is not in (0, 3600]",
+                self.step_timeout_s
+            );
+        }
+        let seed = self.seed.unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(1, |d| d.as_nanos() as u64)
+        });
+        let config = ControllerConfig {
+            particles: self.particles,
+            resample: self.resample.mode(),
+            seed,
+            step_timeout: Duration::from_secs_f64(self.step_timeout_s),
+            ..ControllerConfig::default()
+        };
+        Ok(Prepared {
+            plan,
+            model,
+            config,
+        })
+    }
+}
+
+/// A flag raised by Ctrl-C (SIGINT), through tokio's signal handling on a small thread.
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    std::thread::spawn(move || {
+        if let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+        {
+            rt.block_on(async {
+                if tokio::signal::ctrl_c().await.is_ok() {
+                    f.store(true, Ordering::SeqCst);
+                }
+            });
+        }
+    });
+    flag
+}
+
+/// Runs the controller on an open client with a progress bar on stderr.
+pub fn drive<T: Transport>(
+    client: &mut Client<T>,
+    prepared: &Prepared,
+    interrupt: &AtomicBool,
+) -> anyhow::Result<RunRecord> {
+    let bar = ProgressBar::new(prepared.plan.steps.len() as u64);
+    if let Ok(style) =
+        ProgressStyle::with_template("{spinner} slam {bar:40} {pos}/{len} steps {elapsed}")
+    {
+        bar.set_style(style);
+    }
+    let record = controller::run(
+        client,
+        &prepared.plan,
+        &prepared.model,
+        &prepared.config,
+        interrupt,
+        |n, _| bar.set_position(n as u64),
+    )?;
+    bar.finish_and_clear();
+    Ok(record)
+}
+
+/// Loads ground truth for plots.
+pub fn load_truth(
+    truth: &Path,
+    world: &str,
+) -> anyhow::Result<(Vec<khepera::slam::score::TruthRow>, World)> {
+    let text = khepera::slam::output::read_bounded(truth).map_err(anyhow::Error::msg)?;
+    let rows = parse_truth(&text).map_err(|e| anyhow::anyhow!("{}: {e}", truth.display()))?;
+    let world = World::load(world)?;
+    Ok((rows, world))
+}
+
+/// Saves the record and prints the summary; an error if the run did not complete.
+pub fn finish(record: &RunRecord, out: &Path, truth: Option<Truth<'_>>) -> anyhow::Result<()> {
+    let files = save_run(out, record, truth).map_err(anyhow::Error::msg)?;
+    eprintln!("{}", summary(record));
+    eprintln!("wrote {} files into {}", files.len(), out.display());
+    if let Some(e) = &record.error {
+        bail!("{e} (the map so far is saved in {})", out.display());
+    }
+    Ok(())
+}
+
+/// Runs `khepera slam`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let prepared = args.settings.prepare()?;
+    eprintln!(
+        "khepera slam: plan {}, {} model, {} particles, seed {}",
+        prepared.plan,
+        prepared.model.name(),
+        prepared.config.particles,
+        prepared.config.seed
+    );
+    let interrupt = interrupt_flag();
+    let mut client = args.connection.connect()?;
+    let record = drive(&mut client, &prepared, &interrupt)?;
+    let truth = match (&args.truth, &args.world) {
+        (Some(t), Some(w)) => Some(load_truth(t, w)?),
+        _ => None,
+    };
+    finish(
+        &record,
+        &args.out,
+        truth.as_ref().map(|(rows, world)| Truth { rows, world }),
+    )
+}

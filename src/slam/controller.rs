@@ -1,0 +1,425 @@
+//! The controller: drives the robot through a plan and runs FastSLAM on what it senses.
+//!
+//! Per step: the encoders are read (H) once at the start and after every move (they are never
+//! reset, so the ground truth can be matched to steps by encoder counts; a target near the
+//! counters' ±2²³ limit resets them with G,0,0 first), the move is commanded as an absolute C
+//! target with the report's profile (J,40,96,40,96, set once), K is polled until both wheels are
+//! on target, N is read after every poll, the readings are averaged and converted by the sensor
+//! model, and a FastSLAM step runs with the wheel travel the **encoders** measured (so a slipping
+//! or blocked robot is handled), not the plan's. Each poll is bounded by the client's timeouts,
+//! each move by [`ControllerConfig::step_timeout`] and [`ControllerConfig::max_polls`].
+//!
+//! Whatever happens (the plan completes, the interrupt flag is raised, an error), the robot is
+//! sent D,0,0 and the run so far is returned, so the caller can save the map.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use khepera_protocol::{Profile, RobotUnits, WheelProfile};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use thiserror::Error;
+
+use crate::client::{Client, ClientError, Transport};
+use crate::fastslam::{
+    Association, Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing, ResampleMode,
+    WheelTravel,
+};
+
+use super::output::{MapFile, MapLandmark, ParticleRow, PoseOut, TrajectoryRow, MAP_FORMAT};
+use super::plan::{Plan, StepKind};
+use super::sensor::{AveragedReading, Measurement, SensorModel};
+
+/// The counters' safe range for C targets (the protocol allows ±(2²³ − 2)).
+const TARGET_LIMIT: i64 = (1 << 23) - 2;
+
+/// Everything the controller is tuned by.
+#[derive(Debug, Clone)]
+pub struct ControllerConfig {
+    /// Number of particles (the report: 50).
+    pub particles: usize,
+    /// When to resample.
+    pub resample: ResampleMode,
+    /// Seed of the filter's RNG.
+    pub seed: u64,
+    /// The position-mode profile (the report: J,40,96,40,96).
+    pub profile: WheelProfile,
+    /// Longest a single move may take, wall clock.
+    pub step_timeout: Duration,
+    /// Most K/N polls per move.
+    pub max_polls: usize,
+    /// The robot's units (pulse size, wheel base).
+    pub units: RobotUnits,
+    /// Wheel-travel noise proportional to the travel (std per mm).
+    pub noise_per_mm: f64,
+    /// Wheel-travel noise floor per step, mm.
+    pub noise_floor_mm: f64,
+    /// New-landmark likelihood `p0` (the report: 0.001).
+    pub new_landmark_likelihood: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig {
+            particles: 50,
+            resample: ResampleMode::EffectiveBelow(0.5),
+            seed: 1,
+            profile: WheelProfile {
+                max_speed: 40,
+                acceleration: 96,
+            },
+            step_timeout: Duration::from_secs(30),
+            max_polls: 2000,
+            units: RobotUnits::KHEPERA_II,
+            noise_per_mm: 0.03,
+            noise_floor_mm: 0.05,
+            new_landmark_likelihood: 1e-3,
+        }
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Error)]
+pub enum ControllerError {
+    /// The robot or the link failed.
+    #[error("step {step}: {source}")]
+    Robot {
+        /// The step (1-based; 0 = setting up).
+        step: usize,
+        /// The client's error.
+        #[source]
+        source: ClientError,
+    },
+    /// A move did not finish in time.
+    #[error("step {step}: the move did not reach its target within {timeout:?} and {polls} polls (blocked robot?)")]
+    StepTimeout {
+        /// The step.
+        step: usize,
+        /// The wall-clock bound.
+        timeout: Duration,
+        /// Polls made.
+        polls: usize,
+    },
+    /// The filter refused its configuration.
+    #[error("filter: {0}")]
+    Filter(String),
+    /// The interrupt flag was raised (Ctrl-C).
+    #[error("interrupted at step {0}")]
+    Interrupted(usize),
+}
+
+/// What a run produced (complete or not).
+#[derive(Debug)]
+pub struct RunRecord {
+    /// One row per step (row 0 = the start).
+    pub trajectory: Vec<TrajectoryRow>,
+    /// Every particle after every step.
+    pub particles: Vec<ParticleRow>,
+    /// The measurement of each step (index = step − 1).
+    pub measurements: Vec<Option<Measurement>>,
+    /// The final map and settings.
+    pub map: MapFile,
+    /// All particles' landmarks at the end `(x, y)`, for plots.
+    pub all_landmarks: Vec<(f64, f64)>,
+    /// How it ended (`None` = completed).
+    pub error: Option<ControllerError>,
+    /// The stop (D,0,0) at the end: `Ok` or the error it got.
+    pub stop: Result<(), String>,
+}
+
+/// The resampling mode's name as on the command line.
+pub fn resample_name(mode: ResampleMode) -> String {
+    match mode {
+        ResampleMode::Always => "always".into(),
+        ResampleMode::Never => "never".into(),
+        ResampleMode::EffectiveBelow(f) => format!("auto (effective sample size below {f} N)"),
+    }
+}
+
+/// What one step did, for its trajectory row.
+struct StepData<'a> {
+    step: usize,
+    kind: &'a str,
+    cmd: (f64, f64),
+    enc: (i64, i64),
+    samples: usize,
+    measurement: Option<&'a Measurement>,
+    ess: f64,
+    resampled: bool,
+}
+
+struct Run<'a> {
+    cfg: &'a ControllerConfig,
+    plan: &'a Plan,
+    model: &'a SensorModel,
+    slam: FastSlam<DiffDrive>,
+    rng: StdRng,
+    record_rows: Vec<TrajectoryRow>,
+    particles: Vec<ParticleRow>,
+    measurements: Vec<Option<Measurement>>,
+    resamples: usize,
+}
+
+impl Run<'_> {
+    fn snapshot(&mut self, d: StepData<'_>) {
+        let step = d.step;
+        let mean = self.slam.mean_pose();
+        let cov = self.slam.pose_covariance();
+        let weights = self.slam.weights();
+        for (i, (p, w)) in self.slam.particles().iter().zip(&weights).enumerate() {
+            self.particles.push(ParticleRow {
+                step,
+                particle: i,
+                x: p.pose.x,
+                y: p.pose.y,
+                heading: p.pose.z,
+                weight: *w,
+            });
+        }
+        self.record_rows.push(TrajectoryRow {
+            step,
+            kind: d.kind.to_string(),
+            left_mm: d.cmd.0,
+            right_mm: d.cmd.1,
+            enc_left: d.enc.0,
+            enc_right: d.enc.1,
+            x: mean.x,
+            y: mean.y,
+            heading: mean.z,
+            std: [
+                cov[(0, 0)].max(0.0).sqrt(),
+                cov[(1, 1)].max(0.0).sqrt(),
+                cov[(2, 2)].max(0.0).sqrt(),
+            ],
+            ess: d.ess,
+            resampled: d.resampled,
+            samples: d.samples,
+            measurement: d.measurement.map(|m| (m.range, m.bearing)),
+        });
+    }
+
+    fn finish(self, error: Option<ControllerError>, stop: Result<(), String>) -> RunRecord {
+        let ended = match &error {
+            None => "completed".to_string(),
+            Some(ControllerError::Interrupted(_)) => "interrupted".to_string(),
+            Some(e) => format!("error: {e}"),
+        };
+        let pose = self.slam.mean_pose();
+        let landmarks = self
+            .slam
+            .best_map()
+            .into_iter()
+            .map(|(id, l)| MapLandmark {
+                id,
+                x: l.mean.x,
+                y: l.mean.y,
+                cov: [
+                    [l.cov[(0, 0)], l.cov[(0, 1)]],
+                    [l.cov[(1, 0)], l.cov[(1, 1)]],
+                ],
+                count: l.count,
+                observed: l.observed,
+            })
+            .collect();
+        let all_landmarks = self
+            .slam
+            .particles()
+            .iter()
+            .flat_map(|p| p.map.iter().map(|(_, l)| (l.mean.x, l.mean.y)))
+            .collect();
+        let map = MapFile {
+            format: MAP_FORMAT.into(),
+            frame: "start: the robot's start pose is (0, 0, 0), x forward at the start, y to its left; mm, rad".into(),
+            plan: self.plan.name.clone(),
+            sensor_model: self.model.name().into(),
+            particles: self.cfg.particles,
+            resample: resample_name(self.cfg.resample),
+            seed: self.cfg.seed,
+            steps_planned: self.plan.steps.len(),
+            steps_done: self.record_rows.len().saturating_sub(1),
+            ended,
+            measurements: self.measurements.iter().filter(|m| m.is_some()).count(),
+            resamples: self.resamples,
+            pose: PoseOut { x: pose.x, y: pose.y, heading_rad: pose.z },
+            landmarks,
+        };
+        RunRecord {
+            trajectory: self.record_rows,
+            particles: self.particles,
+            measurements: self.measurements,
+            map,
+            all_landmarks,
+            error,
+            stop,
+        }
+    }
+}
+
+/// The FastSLAM filter the controller runs for `model` and `cfg`.
+pub fn make_filter(
+    model: &SensorModel,
+    cfg: &ControllerConfig,
+) -> Result<FastSlam<DiffDrive>, ControllerError> {
+    let motion = DiffDrive {
+        wheel_base: cfg.units.wheel_base_mm,
+        noise_per_mm: cfg.noise_per_mm,
+        noise_floor_mm: cfg.noise_floor_mm,
+    };
+    let sensor = RangeBearing {
+        r: model.nominal_covariance(),
+    };
+    let config = Config {
+        particles: cfg.particles,
+        association: Association::MaximumLikelihood,
+        new_landmark_likelihood: cfg.new_landmark_likelihood,
+        resample: cfg.resample,
+        ..Config::default()
+    };
+    FastSlam::new(motion, sensor, config, Pose::new(0.0, 0.0, 0.0))
+        .map_err(|e| ControllerError::Filter(e.to_string()))
+}
+
+/// Drives the robot through `plan`; `progress(step, steps)` is called after every step. Returns
+/// the record whatever happened on the way (its `error` says how the run ended), after sending
+/// D,0,0; an `Err` only when the filter cannot be configured, before anything is sent.
+pub fn run<T: Transport>(
+    robot: &mut Client<T>,
+    plan: &Plan,
+    model: &SensorModel,
+    cfg: &ControllerConfig,
+    interrupt: &AtomicBool,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<RunRecord, ControllerError> {
+    let slam = make_filter(model, cfg)?;
+    let mut run = Run {
+        cfg,
+        plan,
+        model,
+        slam,
+        rng: StdRng::seed_from_u64(cfg.seed),
+        record_rows: Vec::new(),
+        particles: Vec::new(),
+        measurements: Vec::new(),
+        resamples: 0,
+    };
+    let result = drive(robot, &mut run, interrupt, &mut progress);
+    let stop = robot.stop().map_err(|e| e.to_string());
+    Ok(run.finish(result.err(), stop))
+}
+
+fn drive<T: Transport>(
+    robot: &mut Client<T>,
+    run: &mut Run<'_>,
+    interrupt: &AtomicBool,
+    progress: &mut impl FnMut(usize, usize),
+) -> Result<(), ControllerError> {
+    let cfg = run.cfg;
+    let mpp = cfg.units.mm_per_pulse;
+    let at = |step: usize| move |source: ClientError| ControllerError::Robot { step, source };
+    robot
+        .set_profile(Profile::PerWheel {
+            left: cfg.profile,
+            right: cfg.profile,
+        })
+        .map_err(at(0))?;
+    let h = robot.read_position().map_err(at(0))?;
+    let mut enc = (i64::from(h.left), i64::from(h.right));
+    run.snapshot(StepData {
+        step: 0,
+        kind: "start",
+        cmd: (0.0, 0.0),
+        enc,
+        samples: 0,
+        measurement: None,
+        ess: cfg.particles as f64,
+        resampled: false,
+    });
+    // Planned travel still owed to each wheel, mm (carries the rounding to pulses forward).
+    let mut owed = (0.0f64, 0.0f64);
+    let steps = run.plan.steps.clone();
+    for (k, step) in steps.iter().enumerate() {
+        let n = k + 1;
+        if interrupt.load(Ordering::SeqCst) {
+            return Err(ControllerError::Interrupted(n));
+        }
+        owed = (owed.0 + step.left_mm, owed.1 + step.right_mm);
+        let dl = (owed.0 / mpp).round() as i64;
+        let dr = (owed.1 / mpp).round() as i64;
+        owed = (owed.0 - dl as f64 * mpp, owed.1 - dr as f64 * mpp);
+        if (enc.0 + dl).abs() > TARGET_LIMIT || (enc.1 + dr).abs() > TARGET_LIMIT {
+            robot.set_position_counters(0, 0).map_err(at(n))?;
+            let h = robot.read_position().map_err(at(n))?;
+            enc = (i64::from(h.left), i64::from(h.right));
+        }
+        let target = (enc.0 + dl, enc.1 + dr);
+        robot
+            .move_to(target.0 as i32, target.1 as i32)
+            .map_err(at(n))?;
+        let started = Instant::now();
+        let mut readings = Vec::new();
+        let mut polls = 0;
+        loop {
+            if interrupt.load(Ordering::SeqCst) {
+                return Err(ControllerError::Interrupted(n));
+            }
+            let status = robot.motion_status().map_err(at(n))?;
+            readings.push(robot.read_proximity().map_err(at(n))?);
+            polls += 1;
+            if status.on_target() {
+                break;
+            }
+            if polls >= cfg.max_polls || started.elapsed() > cfg.step_timeout {
+                return Err(ControllerError::StepTimeout {
+                    step: n,
+                    timeout: cfg.step_timeout,
+                    polls,
+                });
+            }
+        }
+        let h = robot.read_position().map_err(at(n))?;
+        let after = (i64::from(h.left), i64::from(h.right));
+        let travel = WheelTravel {
+            left: (after.0 - enc.0) as f64 * mpp,
+            right: (after.1 - enc.1) as f64 * mpp,
+        };
+        enc = after;
+        let reading = AveragedReading::mean_of(&readings);
+        let measurement = run.model.convert(&reading);
+        let info = match measurement {
+            Some(m) => {
+                let s = run.slam.step(
+                    &travel,
+                    &[Observation::new(m.range, m.bearing)],
+                    &mut run.rng,
+                );
+                run.resamples += usize::from(s.resampled);
+                (s.effective_sample_size, s.resampled)
+            }
+            None => {
+                run.slam.predict(&travel, &mut run.rng);
+                (
+                    crate::fastslam::effective_sample_size(&run.slam.weights()),
+                    false,
+                )
+            }
+        };
+        run.measurements.push(measurement);
+        let kind = match step.kind {
+            StepKind::Straight => "straight",
+            StepKind::Turn => "turn",
+            StepKind::Wheels => "wheels",
+        };
+        run.snapshot(StepData {
+            step: n,
+            kind,
+            cmd: (step.left_mm, step.right_mm),
+            enc,
+            samples: readings.len(),
+            measurement: measurement.as_ref(),
+            ess: info.0,
+            resampled: info.1,
+        });
+        progress(n, steps.len());
+    }
+    Ok(())
+}

@@ -1,0 +1,65 @@
+//! Saving a run and summarising it: the part of `khepera slam` and `khepera demo` after the robot
+//! has stopped.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::controller::RunRecord;
+use super::output::{save_particles, save_trajectory};
+use super::plots::{save_plots, Truth};
+
+/// Writes `map.json`, `trajectory.csv`, `particles.csv` and the plots into `dir` (created if
+/// needed); returns the files written.
+pub fn save_run(
+    dir: &Path,
+    record: &RunRecord,
+    truth: Option<Truth<'_>>,
+) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let io = |p: &Path, e: std::io::Error| format!("cannot write {}: {e}", p.display());
+    let mut files = Vec::new();
+    let map = dir.join("map.json");
+    record.map.save(&map).map_err(|e| io(&map, e))?;
+    files.push(map);
+    let traj = dir.join("trajectory.csv");
+    save_trajectory(&traj, &record.trajectory).map_err(|e| io(&traj, e))?;
+    files.push(traj);
+    let parts = dir.join("particles.csv");
+    save_particles(&parts, &record.particles).map_err(|e| io(&parts, e))?;
+    files.push(parts);
+    let title = format!(
+        "{} / {} / resample {}",
+        record.map.plan, record.map.sensor_model, record.map.resample
+    );
+    files.extend(save_plots(dir, record, truth, &title).map_err(|e| e.to_string())?);
+    Ok(files)
+}
+
+/// A few lines for the terminal.
+pub fn summary(record: &RunRecord) -> String {
+    let m = &record.map;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} steps of {} ({}), {} with a measurement ({} model), {} resamplings, {} particles, seed {}",
+        m.steps_done, m.steps_planned, m.plan, m.measurements, m.sensor_model, m.resamples, m.particles, m.seed
+    );
+    let _ = writeln!(
+        s,
+        "final pose (start frame): x {:.1} mm, y {:.1} mm, heading {:.1}°; {} landmarks in the best particle's map",
+        m.pose.x,
+        m.pose.y,
+        m.pose.heading_rad.to_degrees(),
+        m.landmarks.len()
+    );
+    let _ = write!(
+        s,
+        "ended: {}; robot stop (D,0,0): {}",
+        m.ended,
+        match &record.stop {
+            Ok(()) => "sent".to_string(),
+            Err(e) => format!("FAILED: {e}"),
+        }
+    );
+    s
+}
