@@ -39,6 +39,13 @@ async fn respond<S: AsyncRead + AsyncWrite + Unpin>(
     }
 }
 
+/// (name, the replies to successive H commands, what read_position must give).
+type Case = (
+    &'static str,
+    Vec<Option<&'static [u8]>>,
+    Result<(i32, i32), ErrorKind>,
+);
+
 fn config() -> ClientConfig {
     ClientConfig {
         base_timeout: Duration::from_millis(50),
@@ -51,11 +58,7 @@ fn config() -> ClientConfig {
 #[tokio::test]
 async fn async_client_checks_retries_and_reports() {
     // Each case: the responder's replies to successive H commands, and what read_position gives.
-    let cases: Vec<(
-        &str,
-        Vec<Option<&'static [u8]>>,
-        Result<(i32, i32), ErrorKind>,
-    )> = vec![
+    let cases: Vec<Case> = vec![
         ("good", vec![Some(b"h,1,2\r\n")], Ok((1, 2))),
         (
             "garbled then good",
