@@ -8,6 +8,7 @@ mod common;
 mod conformance;
 mod console;
 mod dataset;
+mod demo;
 mod monitor;
 mod ports;
 mod score;
@@ -54,6 +55,10 @@ pub enum Command {
     Slam(slam::Args),
     /// Score a SLAM run against the emulator's ground truth.
     Score(score::Args),
+    /// The demo: khepera-emu on the report's arena, the SLAM controller on it, scores and plots.
+    Demo(demo::Args),
+    /// The report's comparisons: worlds × sensor models × resampling, scored, as a table.
+    SlamCompare(demo::CompareArgs),
 }
 
 /// Sets up `env_logger` from the verbosity flags (`RUST_LOG` still wins when set).
@@ -84,5 +89,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Dataset(args) => dataset::run(args),
         Command::Slam(args) => slam::run(args),
         Command::Score(args) => score::run(args),
+        Command::Demo(args) => demo::run(args),
+        Command::SlamCompare(args) => demo::compare(args),
     }
 }

@@ -56,9 +56,9 @@ impl ResampleArg {
 /// The SLAM settings shared by `slam` and `demo`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SlamSettings {
-    /// The path: `fig11`, `fig15` (the report's) or a plan file (see the README).
-    #[arg(long, default_value = "fig11")]
-    pub plan: String,
+    /// The path: `fig11`, `fig15` (the report's) or a plan file (see the README) [default: fig11].
+    #[arg(long)]
+    pub plan: Option<String>,
     /// How proximity readings become range-bearing measurements.
     #[arg(long, value_enum, default_value_t = ModelArg::Weighted)]
     pub sensor_model: ModelArg,
@@ -112,7 +112,7 @@ pub struct Prepared {
 impl SlamSettings {
     /// Loads the plan and the table, checks the flags.
     pub fn prepare(&self) -> anyhow::Result<Prepared> {
-        let plan = Plan::load(&self.plan)?;
+        let plan = Plan::load(self.plan.as_deref().unwrap_or("fig11"))?;
         let table = |model: &str| -> anyhow::Result<LookupTable> {
             let Some(path) = &self.table else {
                 bail!("--sensor-model {model} needs --table FILE (make one with `khepera calibrate` on a robot or `khepera-emu calibrate`)");

@@ -1,0 +1,373 @@
+//! `khepera demo` (the README's main command) and `khepera slam-compare`: the controller on
+//! `khepera-emu` started on a pty with the link clock, scored against the emulator's truth.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc;
+use std::time::Duration;
+
+use anyhow::{anyhow, bail, Context as _};
+use khepera::client::{open_serial, ClientConfig};
+use khepera::slam::controller::RunRecord;
+use khepera::slam::plots::Truth;
+use khepera::slam::score::{score_run, Score};
+use khepera::slam::session::{save_run, summary};
+
+use super::score::text;
+use super::slam::{drive, interrupt_flag, load_truth, ModelArg, ResampleArg, SlamSettings};
+
+/// How long the emulator may take to print its pty path.
+const START_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// `khepera demo`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output directory: map, trajectory, particles, plots, truth, score.json.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// The emulator's world: fig11, fig15 (the report's arenas), empty or a world file.
+    #[arg(long, default_value = "fig11")]
+    pub world: String,
+    /// Seed of the emulator (sensor noise, wheel slip); the filter's seed is --seed.
+    #[arg(long, default_value_t = 1)]
+    pub emu_seed: u64,
+    /// The SLAM settings (the plan defaults to the world's name for fig11 and fig15).
+    #[command(flatten)]
+    pub settings: SlamSettings,
+}
+
+/// The `khepera-emu` binary: next to this executable, or built with `$CARGO` (same profile).
+pub fn emulator_binary() -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe().context("locating the khepera executable")?;
+    let dir = exe
+        .parent()
+        .ok_or_else(|| anyhow!("the executable {} has no directory", exe.display()))?;
+    let dir = if dir.ends_with("deps") {
+        dir.parent().unwrap_or(dir)
+    } else {
+        dir
+    };
+    let path = dir.join("khepera-emu");
+    if path.exists() {
+        return Ok(path);
+    }
+    let Some(cargo) = std::env::var_os("CARGO") else {
+        bail!(
+            "khepera-emu is not next to {} and CARGO is not set: build it with `cargo build --release -p khepera-emulator --bin khepera-emu` (or run the demo with `cargo run --release -- demo`)",
+            exe.display()
+        );
+    };
+    let mut build = Command::new(cargo);
+    build.args([
+        "build",
+        "-q",
+        "-p",
+        "khepera-emulator",
+        "--bin",
+        "khepera-emu",
+    ]);
+    if dir.file_name().is_some_and(|n| n == "release") {
+        build.arg("--release");
+    }
+    eprintln!("building khepera-emu ...");
+    let status = build
+        .status()
+        .context("running cargo to build khepera-emu")?;
+    if !status.success() || !path.exists() {
+        bail!(
+            "building khepera-emu failed ({status}); expected it at {}",
+            path.display()
+        );
+    }
+    Ok(path)
+}
+
+/// A running emulator; killed when dropped.
+pub struct Emulator {
+    child: Child,
+    /// The pty slave path it printed.
+    pub pty: PathBuf,
+}
+
+impl Emulator {
+    /// Starts `khepera-emu --world W --link DIR/robot --clock link --no-pacing --truth TRUTH --seed S`.
+    pub fn start(world: &str, dir: &Path, truth: &Path, seed: u64) -> anyhow::Result<Emulator> {
+        let binary = emulator_binary()?;
+        let stderr =
+            std::fs::File::create(dir.join("emu.stderr")).context("creating emu.stderr")?;
+        let mut child = Command::new(&binary)
+            .arg("--world")
+            .arg(world)
+            .arg("--link")
+            .arg(dir.join("robot"))
+            .args(["--clock", "link", "--no-pacing"])
+            .arg("--truth")
+            .arg(truth)
+            .arg("--seed")
+            .arg(seed.to_string())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::from(stderr))
+            .spawn()
+            .with_context(|| format!("starting {}", binary.display()))?;
+        let stdout = child
+            .stdout
+            .take()
+            .ok_or_else(|| anyhow!("no stdout from khepera-emu"))?;
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut reader = BufReader::new(stdout);
+            let mut first = String::new();
+            let _ = reader.read_line(&mut first);
+            let _ = tx.send(first);
+            let mut sink = Vec::new();
+            let _ = reader.read_to_end(&mut sink);
+        });
+        let mut emu = Emulator {
+            child,
+            pty: PathBuf::new(),
+        };
+        match rx.recv_timeout(START_TIMEOUT) {
+            Ok(line) if !line.trim().is_empty() => emu.pty = PathBuf::from(line.trim()),
+            _ => {
+                emu.stop();
+                let err = std::fs::read_to_string(dir.join("emu.stderr")).unwrap_or_default();
+                bail!(
+                    "khepera-emu printed no pty path within {START_TIMEOUT:?}: {}",
+                    err.trim()
+                );
+            }
+        }
+        Ok(emu)
+    }
+
+    /// Kills it and waits for it.
+    pub fn stop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// One run on a fresh emulator: the record and its score, everything written into `out`.
+pub struct DemoRun {
+    /// The controller's record.
+    pub record: RunRecord,
+    /// The score against the truth.
+    pub score: Score,
+}
+
+/// Runs the controller on a fresh emulator on `world` and scores it; writes into `out`.
+pub fn run_on_emulator(
+    world: &str,
+    emu_seed: u64,
+    settings: &SlamSettings,
+    out: &Path,
+    interrupt: &AtomicBool,
+) -> anyhow::Result<DemoRun> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut settings = settings.clone();
+    if settings.plan.is_none() && matches!(world, "fig11" | "fig15") {
+        settings.plan = Some(world.to_string());
+    }
+    if settings.table.is_none() && settings.sensor_model != ModelArg::Weighted {
+        let table = out.join("table.json");
+        let status = Command::new(emulator_binary()?)
+            .args(["calibrate", "--out"])
+            .arg(&table)
+            .args(["--seed", &emu_seed.to_string()])
+            .stdout(Stdio::null())
+            .status()
+            .context("running khepera-emu calibrate")?;
+        if !status.success() {
+            bail!("khepera-emu calibrate failed ({status})");
+        }
+        settings.table = Some(table);
+    }
+    let prepared = settings.prepare()?;
+    let truth_path = out.join("truth.csv");
+    let mut emu = Emulator::start(world, out, &truth_path, emu_seed)?;
+    let mut client = open_serial(&emu.pty, 9600, ClientConfig::default())
+        .with_context(|| format!("opening the emulator's pty {}", emu.pty.display()))?;
+    let record = drive(&mut client, &prepared, interrupt)?;
+    drop(client);
+    emu.stop();
+    let obstacles = out.join("truth.obstacles.json");
+    let world_spec = if obstacles.exists() {
+        obstacles.display().to_string()
+    } else {
+        world.to_string()
+    };
+    let (rows, w) = load_truth(&truth_path, &world_spec)?;
+    save_run(
+        out,
+        &record,
+        Some(Truth {
+            rows: &rows,
+            world: &w,
+        }),
+    )
+    .map_err(anyhow::Error::msg)?;
+    let score = score_run(&truth_path, &w, out).map_err(anyhow::Error::msg)?;
+    std::fs::write(
+        out.join("score.json"),
+        serde_json::to_string_pretty(&score)?,
+    )
+    .context("writing score.json")?;
+    Ok(DemoRun { record, score })
+}
+
+/// Runs `khepera demo`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let interrupt = interrupt_flag();
+    let started = std::time::Instant::now();
+    eprintln!(
+        "khepera demo: khepera-emu on {} (seed {}), the controller on its pty ...",
+        args.world, args.emu_seed
+    );
+    let demo = run_on_emulator(
+        &args.world,
+        args.emu_seed,
+        &args.settings,
+        &args.out,
+        &interrupt,
+    )?;
+    eprintln!("{}", summary(&demo.record));
+    println!("{}", text(&demo.score));
+    println!(
+        "took {:.1} s; wrote into {}:",
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    for f in [
+        "score.json",
+        "map.json",
+        "trajectory.csv",
+        "particles.csv",
+        "truth.svg",
+        "particles.svg",
+        "estimate.svg",
+        "truth.csv",
+    ] {
+        println!("  {}", args.out.join(f).display());
+    }
+    if let Some(e) = &demo.record.error {
+        bail!("{e} (the map so far is saved in {})", args.out.display());
+    }
+    Ok(())
+}
+
+/// `khepera slam-compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Output directory: one folder per run and results.md.
+    #[arg(long, default_value = "out/compare")]
+    pub out: PathBuf,
+    /// Worlds (each with its own plan).
+    #[arg(long, value_delimiter = ',', default_value = "fig11,fig15")]
+    pub worlds: Vec<String>,
+    /// Sensor models.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "weighted,lookup,likelihood"
+    )]
+    pub models: Vec<ModelArg>,
+    /// Resampling modes.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "always,never,auto"
+    )]
+    pub resample: Vec<ResampleArg>,
+    /// Seeds: each configuration runs with filter seeds 1..=N (and emulator seeds 1..=N).
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Number of particles.
+    #[arg(long, default_value_t = 50)]
+    pub particles: usize,
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// Runs `khepera slam-compare`.
+pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
+    if args.seeds == 0 || args.seeds > 100 {
+        bail!("--seeds {} is not in 1..=100", args.seeds);
+    }
+    let interrupt = interrupt_flag();
+    let mut table = String::from("| world | sensor model | resampling | pose RMSE mm | landmark error mm | obstacles found | false landmarks | landmarks |\n|---|---|---|---|---|---|---|---|\n");
+    for world in &args.worlds {
+        for model in &args.models {
+            for resample in &args.resample {
+                let (mut rmse, mut lerr, mut found, mut falses, mut lms) =
+                    (vec![], vec![], vec![], vec![], vec![]);
+                let mut total = 0;
+                for seed in 1..=args.seeds {
+                    let name = format!("{world}-{model:?}-{resample:?}-{seed}").to_lowercase();
+                    let settings = SlamSettings {
+                        plan: None,
+                        sensor_model: *model,
+                        table: None,
+                        particles: args.particles,
+                        resample: *resample,
+                        seed: Some(seed),
+                        step_timeout_s: 30.0,
+                    };
+                    let run =
+                        run_on_emulator(world, seed, &settings, &args.out.join(&name), &interrupt)?;
+                    if let Some(e) = &run.record.error {
+                        bail!("{name}: {e}");
+                    }
+                    let s = run.score;
+                    rmse.extend(s.pose_rmse_mm);
+                    lerr.extend(s.landmark_error_mm);
+                    found.push(s.obstacles_found as f64);
+                    falses.push(s.false_landmarks as f64);
+                    lms.push(s.landmarks as f64);
+                    total = s.obstacles_total;
+                    eprintln!(
+                        "{name}: pose RMSE {:?} mm, landmark error {:?} mm, found {}/{}, false {}",
+                        s.pose_rmse_mm.map(|v| v.round()),
+                        s.landmark_error_mm.map(|v| v.round()),
+                        s.obstacles_found,
+                        s.obstacles_total,
+                        s.false_landmarks
+                    );
+                }
+                let f = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{v:.1}"));
+                table.push_str(
+                    &format!(
+                    "| {world} | {model:?} | {resample:?} | {} | {} | {} of {total} | {} | {} |\n",
+                    f(mean(&rmse)),
+                    f(mean(&lerr)),
+                    f(mean(&found)),
+                    f(mean(&falses)),
+                    f(mean(&lms))
+                )
+                    .to_lowercase(),
+                );
+            }
+        }
+    }
+    let note = format!(
+        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles.\n\n",
+        args.seeds, args.seeds, args.particles
+    );
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::write(args.out.join("results.md"), format!("{note}{table}"))?;
+    println!("{note}{table}");
+    println!("wrote {}", args.out.join("results.md").display());
+    Ok(())
+}

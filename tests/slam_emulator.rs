@@ -1,0 +1,214 @@
+//! The SLAM controller end to end: `khepera demo`/`khepera slam` against `khepera-emu` on a pty
+//! (link clock, no pacing, fixed seeds), the robot stopped when the port dies, clear errors for
+//! bad plans and flags.
+
+mod common;
+
+use std::io::Read as _;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{emulator_binary, khepera_binary, Emulator, Options};
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Runs `khepera demo` with `args` into a fresh directory; returns it and score.json.
+fn demo(args: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
+    emulator_binary(); // built next to the test binary if needed
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(khepera_binary())
+        .arg("demo")
+        .arg("--out")
+        .arg(dir.path())
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "demo {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let score = json(&dir.path().join("score.json"));
+    (dir, score)
+}
+
+fn f(score: &serde_json::Value, key: &str) -> f64 {
+    score[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing in {score}"))
+}
+
+/// (world, extra flags, max pose RMSE mm, max landmark error mm, max false landmarks)
+/// Bounds: the measured values (README table) with a margin of about 1.5×.
+const CASES: [(&str, &[&str], f64, f64, f64); 2] = [
+    (
+        "fig11",
+        &["--seed", "1", "--emu-seed", "1"],
+        150.0,
+        15.0,
+        25.0,
+    ),
+    (
+        "fig15",
+        &["--seed", "1", "--emu-seed", "1", "--sensor-model", "lookup"],
+        60.0,
+        20.0,
+        5.0,
+    ),
+];
+
+#[test]
+fn the_report_arenas_are_mapped() {
+    for (world, flags, rmse, lerr, falses) in CASES {
+        let mut args = vec!["--world", world];
+        args.extend_from_slice(flags);
+        let (dir, s) = demo(&args);
+        let found = f(&s, "obstacles_found");
+        assert_eq!(
+            found,
+            f(&s, "obstacles_total"),
+            "{world}: not every obstacle found: {s}"
+        );
+        assert!(f(&s, "pose_rmse_mm") < rmse, "{world}: {s}");
+        assert!(f(&s, "landmark_error_mm") < lerr, "{world}: {s}");
+        assert!(f(&s, "false_landmarks") <= falses, "{world}: {s}");
+        assert_eq!(f(&s, "steps_matched"), f(&s, "steps_total"), "{world}: {s}");
+        for file in [
+            "map.json",
+            "trajectory.csv",
+            "particles.csv",
+            "truth.svg",
+            "particles.svg",
+            "estimate.svg",
+        ] {
+            assert!(dir.path().join(file).exists(), "{world}: no {file}");
+        }
+        let map = json(&dir.path().join("map.json"));
+        assert_eq!(map["ended"], "completed");
+        assert!(map["landmarks"]
+            .as_array()
+            .is_some_and(|l| !l.is_empty() && l[0]["cov"].is_array() && l[0]["count"].is_i64()));
+    }
+}
+
+#[test]
+fn the_robot_is_stopped_when_the_port_fails() {
+    let mut emu = Emulator::start(Options {
+        world: "empty".into(),
+        seed: 2,
+        ..Options::default()
+    });
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough that it cannot finish before the emulator dies.
+    let plan = dir.path().join("long.plan");
+    std::fs::write(&plan, "straight 1 50000\n").unwrap();
+    let log = dir.path().join("session.log");
+    let out = dir.path().join("run");
+    let mut child = Command::new(khepera_binary())
+        .args(["slam", "--port"])
+        .arg(&emu.link)
+        .arg("--plan")
+        .arg(&plan)
+        .arg("--log")
+        .arg(&log)
+        .arg("--out")
+        .arg(&out)
+        .args(["--seed", "3"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the robot is moving (a few C commands in the log), then pull the plug.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::fs::read_to_string(&log).map_or(0, |l| l.matches(" \"C,").count()) < 5 {
+        assert!(
+            Instant::now() < deadline,
+            "the controller never started moving the robot"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    emu.kill();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the controller did not exit after the port failed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    assert!(!status.success(), "{stderr}");
+    assert!(
+        stderr.contains("I/O error") && stderr.contains("map so far is saved"),
+        "{stderr}"
+    );
+    let map = json(&out.join("map.json"));
+    assert!(map["ended"].as_str().unwrap().starts_with("error"), "{map}");
+    assert!(map["steps_done"].as_u64().unwrap() >= 4, "{map}");
+    // D,0,0 was attempted after the failure: it is the last command sent.
+    let log = std::fs::read_to_string(&log).unwrap();
+    let last_tx = log.lines().rev().find(|l| l.contains(" tx ")).unwrap();
+    assert!(
+        last_tx.ends_with("\"D,0,0\\n\""),
+        "last command sent: {last_tx}"
+    );
+}
+
+#[test]
+fn bad_plans_and_flags_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.plan");
+    std::fs::write(&bad, "straight 10 3\nturn sideways\n").unwrap();
+    let bad_table = dir.path().join("table.json");
+    std::fs::write(&bad_table, "{\"format\": \"nope\"}").unwrap();
+    let bad = bad.to_str().unwrap();
+    let bad_table = bad_table.to_str().unwrap();
+    // (arguments after `slam --port /nonexistent`, fragments the error must contain)
+    let cases: [(&[&str], &[&str]); 6] = [
+        (&["--plan", bad], &["bad.plan:2", "not left or right"]),
+        (&["--plan", "nowhere"], &["unknown plan", "fig11, fig15"]),
+        (&["--sensor-model", "lookup"], &["needs --table"]),
+        (
+            &["--sensor-model", "likelihood", "--table", bad_table],
+            &["table.json", "not a khepera IR table"],
+        ),
+        (&["--particles", "0"], &["--particles 0"]),
+        (
+            &["--resample", "sometimes"],
+            &["invalid value", "sometimes"],
+        ),
+    ];
+    for (args, fragments) in cases {
+        let out = Command::new(khepera_binary())
+            .args(["slam", "--port", "/nonexistent/tty"])
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        for fragment in fragments {
+            assert!(stderr.contains(fragment), "{args:?}: {stderr}");
+        }
+    }
+    // Good flags, bad port: the error names the port.
+    let out = Command::new(khepera_binary())
+        .args(["slam", "--port", "/nonexistent/tty"])
+        .output()
+        .unwrap();
+    assert!(
+        !out.status.success() && String::from_utf8_lossy(&out.stderr).contains("/nonexistent/tty")
+    );
+}
