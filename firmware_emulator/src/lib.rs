@@ -1,1 +1,40 @@
-//! The khepera-emu library.
+//! # khepera-emulator
+//!
+//! The Khepera II firmware emulated in a KiKS obstacle-matrix world, served on a pty (and
+//! optionally TCP) by the `khepera-emu` binary. The parts are usable in-process:
+//!
+//! * [`world`]: the arena (KiKS ARENA matrices, images, built-ins) and its coordinate frame;
+//! * [`robot`]: kinematics, motor controllers, encoders, collisions with wheel slip;
+//! * [`sensors`]: the IR proximity and ambient models (world + pose → readings);
+//! * [`firmware`]: the pure command handler;
+//! * [`session`]: the firmware plus a clock, faults and a truth log, fed with bytes;
+//! * [`shell`]: the pty and TCP servers.
+//!
+//! ```
+//! use khepera_emulator::firmware::{Firmware, FirmwareConfig};
+//! use khepera_emulator::world::World;
+//!
+//! let mut fw = Firmware::new(World::load("empty").unwrap(), FirmwareConfig::default(), 7);
+//! assert_eq!(fw.handle_line("C,1000,1000"), b"c\r\n");
+//! fw.advance_to(5_000_000_000);
+//! assert_eq!(fw.handle_line("H"), b"h,1000,1000\r\n");
+//! ```
+
+pub mod calibrate;
+pub mod clock;
+pub mod error;
+pub mod faults;
+pub mod firmware;
+pub mod pose;
+pub mod robot;
+pub mod sensors;
+pub mod session;
+pub mod shell;
+pub mod time;
+pub mod truth;
+pub mod world;
+
+pub use error::{EmuError, Result};
+pub use firmware::{Firmware, FirmwareConfig};
+pub use pose::Pose;
+pub use world::World;

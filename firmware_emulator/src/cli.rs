@@ -1,0 +1,255 @@
+//! The command line (the contract of issue 3, item 9) and what each form runs.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use khepera_emulator::clock::ClockMode;
+use khepera_emulator::faults::FaultSpec;
+use khepera_emulator::firmware::{Firmware, FirmwareConfig};
+use khepera_emulator::session::{Session, SessionConfig};
+use khepera_emulator::shell::{self, Pty, ServeOptions, SymLink};
+use khepera_emulator::truth::TruthWriter;
+use khepera_emulator::{EmuError, World};
+
+/// A Khepera II robot emulated on a pseudo-terminal, in a KiKS obstacle-matrix world.
+#[derive(Debug, Parser)]
+#[command(name = "khepera-emu", version, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    /// A tool instead of serving a robot.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Serving options.
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Build the report's proximity look-up table (21 mm square on a 10 mm grid) as JSON.
+    Calibrate(CalibrateArgs),
+}
+
+/// `calibrate` options.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Output file (JSON).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Noisy readings averaged per grid cell.
+    #[arg(long, default_value_t = 50)]
+    pub samples: usize,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// The clock modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ClockArg {
+    /// Real time (times --time-scale).
+    Wall,
+    /// Deterministic: link time of each exchange plus processing time.
+    Link,
+}
+
+/// Options of the robot server.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Built-in world (empty, fig11, fig15) or a file: ARENA text matrix, PNG, TIFF or PGM.
+    #[arg(long, value_name = "NAME|FILE", default_value = "empty")]
+    pub world: String,
+    /// Publish a symlink to the pty slave here (replaced atomically, removed on exit).
+    #[arg(long, value_name = "PATH")]
+    pub link: Option<PathBuf>,
+    /// Seed of all randomness (sensor noise, wheel slip, faults); printed when chosen at random.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// How simulated time advances.
+    #[arg(long, value_enum, default_value_t = ClockArg::Wall)]
+    pub clock: ClockArg,
+    /// Simulated seconds per real second with --clock wall.
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    pub time_scale: f64,
+    /// Line speed: link time in --clock link and reply pacing.
+    #[arg(long, value_name = "N", default_value_t = 9600)]
+    pub baud: u32,
+    /// Reply at once instead of at the baud rate.
+    #[arg(long)]
+    pub no_pacing: bool,
+    /// Write the true pose at every command to FILE (CSV) and the obstacles beside it.
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+    /// Faults on the line, e.g. corrupt=0.01,garble=0.001,drop=0.005,delay=0.01,stall=200,restart=0.0001
+    #[arg(long, value_name = "SPEC")]
+    pub faults: Option<String>,
+    /// Also serve the firmware over TCP at ADDR (a bare port means 127.0.0.1:PORT).
+    #[arg(long, value_name = "ADDR")]
+    pub tcp: Option<String>,
+    /// Per-wheel odometry gain error, e.g. 0.01,-0.01 (each wheel travels (1+e) times its count).
+    #[arg(long, value_name = "L,R", allow_hyphen_values = true)]
+    pub odometry_error: Option<String>,
+    /// More logs on stderr (-v info, -vv debug: every line in and out).
+    #[arg(short, long, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+}
+
+/// A CLI failure: the message and the exit status.
+#[derive(Debug)]
+pub struct Failure {
+    message: String,
+    status: u8,
+}
+
+impl Failure {
+    /// The process exit status (2 for bad worlds and arguments).
+    pub fn exit_status(&self) -> u8 {
+        self.status
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl From<EmuError> for Failure {
+    fn from(e: EmuError) -> Failure {
+        let status = if e.is_world_error() || matches!(e, EmuError::FaultSpec { .. }) {
+            2
+        } else {
+            1
+        };
+        Failure {
+            message: e.to_string(),
+            status,
+        }
+    }
+}
+
+fn usage(message: String) -> Failure {
+    Failure { message, status: 2 }
+}
+
+fn parse_pair(text: &str) -> Result<[f64; 2], Failure> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let values: Vec<f64> = parts.iter().filter_map(|p| p.trim().parse().ok()).collect();
+    match values.as_slice() {
+        [l, r] if parts.len() == 2 && l.abs() < 0.5 && r.abs() < 0.5 => Ok([*l, *r]),
+        _ => Err(usage(format!(
+            "--odometry-error {text:?}: expected two numbers L,R in (-0.5, 0.5)"
+        ))),
+    }
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Some(Command::Calibrate(args)) => calibrate(&args),
+        None => serve(cli.run),
+    }
+}
+
+fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
+    let table = khepera_emulator::calibrate::lookup_table(
+        &khepera_emulator::sensors::Sensors::default(),
+        args.samples.clamp(1, 10_000),
+        args.seed,
+    )?;
+    let json = serde_json::to_string_pretty(&table).unwrap_or_default();
+    std::fs::write(&args.out, json + "\n")
+        .map_err(|e| Failure::from(EmuError::io(format!("writing {}", args.out.display()), e)))?;
+    eprintln!(
+        "khepera-emu: wrote {} cells to {}",
+        table.cells.len(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn serve(args: RunArgs) -> Result<(), Failure> {
+    let world = World::load(&args.world)?;
+    if !(args.time_scale > 0.0 && args.time_scale.is_finite()) {
+        return Err(usage(format!(
+            "--time-scale {}: must be a positive number",
+            args.time_scale
+        )));
+    }
+    if args.baud == 0 {
+        return Err(usage("--baud 0: must be positive".into()));
+    }
+    let seed = args.seed.unwrap_or_else(|| {
+        let s = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        eprintln!("khepera-emu: seed {s}");
+        s
+    });
+    let faults = args.faults.as_deref().map(FaultSpec::parse).transpose()?;
+    let mut config = FirmwareConfig::default();
+    if let Some(text) = &args.odometry_error {
+        config.robot.gain_error = parse_pair(text)?;
+    }
+    let clock = match args.clock {
+        ClockArg::Link => ClockMode::Link,
+        ClockArg::Wall => ClockMode::Wall {
+            scale: args.time_scale,
+        },
+    };
+    let session_config = SessionConfig {
+        baud: args.baud,
+        clock,
+        faults,
+        fault_seed: seed ^ 0x9e37_79b9_7f4a_7c15,
+        ..SessionConfig::default()
+    };
+    log::info!(
+        "world {} ({} × {} mm), seed {seed}",
+        world.name(),
+        world.width_mm(),
+        world.height_mm()
+    );
+    let truth = args
+        .truth
+        .as_deref()
+        .map(|p| TruthWriter::create(p, &world))
+        .transpose()?;
+    let firmware = Firmware::new(world, config, seed);
+    let mut session = Session::new(firmware, &session_config);
+    if let Some(t) = truth {
+        session = session.with_truth(t);
+    }
+    let listener = args
+        .tcp
+        .as_deref()
+        .map(|a| shell::tcp::parse_addr(a).and_then(shell::tcp::listen))
+        .transpose()?;
+    shell::install_stop_handlers()?;
+    let pty = Pty::open()?;
+    let link = args
+        .link
+        .as_deref()
+        .map(|p| SymLink::publish(p, pty.path()))
+        .transpose()?;
+    {
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "{}", pty.path().display());
+        if let Some(l) = &listener {
+            if let Ok(a) = l.local_addr() {
+                let _ = writeln!(out, "tcp {a}");
+            }
+        }
+        let _ = out.flush();
+    }
+    if let Some(l) = &link {
+        log::info!("link {} -> {}", l.path().display(), pty.path().display());
+    }
+    let options = ServeOptions {
+        pacing: !args.no_pacing,
+    };
+    let result = shell::serve(session, &pty, listener.as_ref(), options);
+    drop(link);
+    result.map_err(Failure::from)
+}

@@ -1,0 +1,73 @@
+//! The emulator's error type.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Everything that can go wrong while building or running an emulated robot.
+#[derive(Debug, Error)]
+pub enum EmuError {
+    /// A world file (ARENA text matrix or image) could not be used.
+    #[error("world file {path}: {problem}")]
+    WorldFile {
+        /// The file given with `--world`.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A world description (built-in name or matrix) is invalid.
+    #[error("world: {0}")]
+    World(String),
+    /// A `--faults` specification could not be parsed.
+    #[error("fault spec {spec:?}: {problem}")]
+    FaultSpec {
+        /// The specification as given.
+        spec: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// An I/O operation failed.
+    #[error("{context}: {source}")]
+    Io {
+        /// What the emulator was doing.
+        context: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A system call on the pty failed.
+    #[error("{context}: {source}")]
+    Sys {
+        /// What the emulator was doing.
+        context: String,
+        /// The underlying errno.
+        #[source]
+        source: nix::Error,
+    },
+}
+
+impl EmuError {
+    /// Wraps an I/O error with what the emulator was doing.
+    pub fn io(context: impl Into<String>, source: std::io::Error) -> EmuError {
+        EmuError::Io {
+            context: context.into(),
+            source,
+        }
+    }
+
+    /// Wraps a system-call error with what the emulator was doing.
+    pub fn sys(context: impl Into<String>, source: nix::Error) -> EmuError {
+        EmuError::Sys {
+            context: context.into(),
+            source,
+        }
+    }
+
+    /// True for errors that concern the world (the binary exits with status 2 for them).
+    pub fn is_world_error(&self) -> bool {
+        matches!(self, EmuError::WorldFile { .. } | EmuError::World(_))
+    }
+}
+
+/// The emulator's result type.
+pub type Result<T, E = EmuError> = std::result::Result<T, E>;

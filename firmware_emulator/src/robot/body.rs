@@ -1,0 +1,101 @@
+//! Differential-drive kinematics of one tick, with the body colliding with walls.
+
+use rand::rngs::StdRng;
+use rand::RngExt;
+
+use super::Robot;
+use crate::world::World;
+
+/// Bisection steps used to find how far a blocked translation can go.
+const BISECTIONS: usize = 8;
+
+/// Moves the robot by the planned wheel rotations (pulses); returns what the encoders count.
+///
+/// The wheel rotation splits into a spin part (the body turns in place, never blocked: the body
+/// is a disc) and a translation part. A translation that would put the body into a wall goes as
+/// far as it can, then slides along x or y; the encoders count the spin fully, and of the
+/// translation the fraction actually travelled plus 10–20 % of wheel slip (KiKS, spec 6.7).
+pub(super) fn drive(
+    robot: &mut Robot,
+    world: &World,
+    planned: [f64; 2],
+    rng: &mut StdRng,
+) -> [f64; 2] {
+    let p = robot.params;
+    let k = p.units.mm_per_pulse;
+    let travel = [
+        planned[0] * k * (1.0 + p.gain_error[0]),
+        planned[1] * k * (1.0 + p.gain_error[1]),
+    ];
+    let dtheta = (travel[1] - travel[0]) / p.units.wheel_base_mm;
+    let ds = (travel[0] + travel[1]) / 2.0;
+    let radius = p.units.body_diameter_mm / 2.0;
+    let heading = robot.pose.theta + dtheta / 2.0;
+    let (dx, dy) = (ds * heading.cos(), ds * heading.sin());
+    let (x0, y0) = (robot.pose.x, robot.pose.y);
+    robot.pose.theta += dtheta;
+    robot.collided = false;
+    if ds == 0.0 {
+        return planned;
+    }
+    if world.disc_is_free(x0 + dx, y0 + dy, radius) {
+        robot.pose.x += dx;
+        robot.pose.y += dy;
+        return planned;
+    }
+    robot.collided = true;
+    // Furthest free fraction along the planned translation.
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..BISECTIONS {
+        let mid = (lo + hi) / 2.0;
+        if world.disc_is_free(x0 + dx * mid, y0 + dy * mid, radius) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let (mut x, mut y) = (x0 + dx * lo, y0 + dy * lo);
+    let (rx, ry) = (dx * (1.0 - lo), dy * (1.0 - lo));
+    if world.disc_is_free(x + rx, y, radius) {
+        x += rx;
+    } else if world.disc_is_free(x, y + ry, radius) {
+        y += ry;
+    }
+    robot.pose.x = x;
+    robot.pose.y = y;
+    let moved = ((x - x0).powi(2) + (y - y0).powi(2)).sqrt() / ds.abs();
+    let slip = rng.random_range(p.slip.0..=p.slip.1);
+    let fraction = (moved + slip).min(1.0);
+    let spin = (planned[1] - planned[0]) / 2.0;
+    let trans = (planned[0] + planned[1]) / 2.0;
+    [trans * fraction - spin, trans * fraction + spin]
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::pose::Pose;
+    use crate::robot::RobotParams;
+
+    #[test]
+    fn free_motion_is_exact_and_a_wall_blocks_with_slip() {
+        let world = World::load("empty").unwrap();
+        let mut rng = StdRng::seed_from_u64(1);
+        let start = Pose::new(325.0, 250.0, 0.0);
+        let mut r = Robot::new(start, RobotParams::default());
+        let c = drive(&mut r, &world, [100.0, 100.0], &mut rng);
+        assert_eq!(c, [100.0, 100.0]);
+        assert!((r.pose.x - 333.0).abs() < 1e-9 && !r.collided);
+        // Against the right wall (x = 650): the body stops at 650 − 35.
+        r.pose = Pose::new(614.0, 250.0, 0.0);
+        let c = drive(&mut r, &world, [100.0, 100.0], &mut rng);
+        assert!(r.collided);
+        assert!(r.pose.x <= 615.5 && r.pose.x >= 614.0, "{}", r.pose.x);
+        assert!(c[0] < 45.0 && c[0] >= 10.0, "{c:?}");
+        // Spinning against the wall is never blocked.
+        let c = drive(&mut r, &world, [-50.0, 50.0], &mut rng);
+        assert_eq!(c, [-50.0, 50.0]);
+    }
+}

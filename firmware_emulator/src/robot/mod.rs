@@ -1,0 +1,78 @@
+//! The robot model: two wheels with their controllers, differential-drive kinematics and the
+//! body colliding with walls (spec 4.1, 6.7 and 7).
+
+mod body;
+pub mod motor;
+
+use khepera_protocol::RobotUnits;
+use rand::rngs::StdRng;
+
+pub use motor::{Drive, MotorParams, Wheel};
+
+use crate::pose::Pose;
+use crate::world::World;
+
+/// The robot's physical parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotParams {
+    /// Protocol units, wheel base and body diameter.
+    pub units: RobotUnits,
+    /// Motor dynamics.
+    pub motor: MotorParams,
+    /// Per-wheel odometry gain error (left, right): a wheel really travels `(1 + e)` times what
+    /// its encoder counts, so dead reckoning drifts. 0 = perfect wheels.
+    pub gain_error: [f64; 2],
+    /// Fraction of a blocked translation the encoders still count, drawn uniformly from this
+    /// range (KiKS: 10–20 %).
+    pub slip: (f64, f64),
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        RobotParams {
+            units: RobotUnits::KHEPERA_II,
+            motor: MotorParams::default(),
+            gain_error: [0.0, 0.0],
+            slip: (0.1, 0.2),
+        }
+    }
+}
+
+/// The robot: true pose and wheels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// The true pose in the world frame.
+    pub pose: Pose,
+    /// Left and right wheels.
+    pub wheels: [Wheel; 2],
+    /// Physical parameters.
+    pub params: RobotParams,
+    /// True when the last tick's translation was blocked by a wall.
+    pub collided: bool,
+}
+
+impl Robot {
+    /// A robot at rest at `pose`.
+    pub fn new(pose: Pose, params: RobotParams) -> Robot {
+        Robot {
+            pose,
+            wheels: [Wheel::default(), Wheel::default()],
+            params,
+            collided: false,
+        }
+    }
+
+    /// True when nothing will move until the next command.
+    pub fn at_rest(&self) -> bool {
+        self.wheels.iter().all(Wheel::at_rest)
+    }
+
+    /// One 10 ms control tick: controllers, kinematics, collisions, encoders.
+    pub fn tick(&mut self, world: &World, rng: &mut StdRng) {
+        let motor = self.params.motor;
+        let planned = [self.wheels[0].plan(&motor), self.wheels[1].plan(&motor)];
+        let counted = body::drive(self, world, planned, rng);
+        self.wheels[0].apply(counted[0]);
+        self.wheels[1].apply(counted[1]);
+    }
+}

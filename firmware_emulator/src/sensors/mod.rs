@@ -1,0 +1,98 @@
+//! The 8 IR sensors: proximity (reflected light) and ambient light, as KiKS models them
+//! (spec 4.2, 4.3, 6.4–6.6). Callable without a firmware: world + pose → readings.
+//!
+//! ```
+//! use khepera_emulator::{sensors::Sensors, world::World};
+//! use rand::SeedableRng;
+//!
+//! let world = World::load("fig11").unwrap();
+//! let sensors = Sensors::default();
+//! let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+//! let readings = sensors.proximity(&world, world.start(), &mut rng);
+//! assert!(readings.iter().all(|&v| v <= 1023));
+//! ```
+
+mod ambient;
+mod proximity;
+mod response;
+
+pub use ambient::AmbientParams;
+pub use proximity::ProximityParams;
+pub use response::{ambient_curve, proximity_curve};
+
+use rand::rngs::StdRng;
+
+use crate::pose::Pose;
+use crate::world::World;
+
+/// Where each sensor sits on the body circle, degrees counter-clockwise from forward (KiKS
+/// `KIKS_PROXIMITY_POSITIONS`, spec 4.2 and 6.4).
+pub const PLACEMENT_DEG: [f64; 8] = [68.0, 43.0, 13.0, -13.0, -43.0, -68.0, -158.0, 158.0];
+/// Where each sensor points, degrees (KiKS `KIKS_PROXIMITY_DIRECTIONS`).
+pub const DIRECTION_DEG: [f64; 8] = [90.0, 45.0, 10.0, -10.0, -45.0, -90.0, -180.0, 180.0];
+
+/// One sensor's mounting in the robot frame (x forward, y left), mm and radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mount {
+    /// Forward offset from the wheel axle centre.
+    pub x: f64,
+    /// Leftward offset.
+    pub y: f64,
+    /// Pointing direction.
+    pub direction: f64,
+}
+
+/// The sensor array: mounts and both models.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensors {
+    /// The 8 mounts, in N/O order.
+    pub mounts: [Mount; 8],
+    /// Proximity model parameters.
+    pub proximity: ProximityParams,
+    /// Ambient model parameters.
+    pub ambient: AmbientParams,
+}
+
+impl Default for Sensors {
+    fn default() -> Self {
+        Sensors::for_body(70.0)
+    }
+}
+
+impl Sensors {
+    /// Sensors on the circle of a body of `diameter` mm (at radius + 1 mm, as KiKS).
+    pub fn for_body(diameter: f64) -> Sensors {
+        let r = diameter / 2.0 + 1.0;
+        let mounts = std::array::from_fn(|i| {
+            let a = PLACEMENT_DEG[i].to_radians();
+            Mount {
+                x: r * a.cos(),
+                y: r * a.sin(),
+                direction: DIRECTION_DEG[i].to_radians(),
+            }
+        });
+        Sensors {
+            mounts,
+            proximity: ProximityParams::default(),
+            ambient: AmbientParams::default(),
+        }
+    }
+
+    /// Noise-free proximity values (0..1023, fractional) of the 8 sensors at `pose`.
+    pub fn proximity_expected(&self, world: &World, pose: Pose) -> [f64; 8] {
+        std::array::from_fn(|i| self.proximity.expected(world, pose, &self.mounts[i]))
+    }
+
+    /// One noisy proximity reading of the 8 sensors (the N reply).
+    pub fn proximity(&self, world: &World, pose: Pose, rng: &mut StdRng) -> [u16; 8] {
+        std::array::from_fn(|i| {
+            let v = self.proximity.expected(world, pose, &self.mounts[i]);
+            self.proximity.noisy(v, rng)
+        })
+    }
+
+    /// One noisy ambient reading of the 8 sensors (the O reply; ≈ 500 in the dark).
+    pub fn ambient(&self, world: &World, pose: Pose, rng: &mut StdRng) -> [u16; 8] {
+        std::array::from_fn(|i| self.ambient.reading(world, pose, &self.mounts[i], rng))
+    }
+}

@@ -1,0 +1,12 @@
+//! The transports: a pty that behaves like a serial port, and optionally TCP. A thin,
+//! single-threaded shell around a [`Session`]: bytes in, lines to the session, replies out,
+//! paced at the baud rate unless told not to.
+
+mod pty;
+mod serve;
+mod signals;
+pub mod tcp;
+
+pub use pty::{Pty, SymLink};
+pub use serve::{serve, ServeOptions};
+pub use signals::{install_stop_handlers, stop_requested};

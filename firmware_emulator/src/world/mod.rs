@@ -1,0 +1,211 @@
+//! The world: KiKS's obstacle and colour matrices (spec 6.3), one cell a millimetre.
+//!
+//! # Coordinates
+//!
+//! A world is an arena of `width_mm` columns by `height_mm` rows (the ARENA matrix, 1 cell =
+//! 1 × 1 mm), surrounded by KiKS's 128 mm wall border. Matrix cells are numbered as in KiKS and
+//! MATLAB: rows `1..=height` from the top, columns `1..=width` from the left. The world frame is
+//! right-handed, in millimetres, with its origin at the arena's bottom-left corner:
+//!
+//! * cell (row `r`, column `c`) covers `x ∈ [c−1, c)`, `y ∈ [height−r, height−r+1)`;
+//!   its centre is `(c − 0.5, height − r + 0.5)`;
+//! * a heading is counter-clockwise from +x in radians; an ARENA start value `v < 0` means the
+//!   heading `|v|` degrees. This is KiKS's own convention (`kiks_calculate_moverobot.m` moves
+//!   `row −= sin θ`), so `−270` faces down the matrix (towards larger row numbers), which is −y.
+//!
+//! The border occupies `x < 0`, `x ≥ width`, `y < 0` and `y ≥ height`.
+
+mod arena;
+mod builtin;
+mod export;
+mod grid;
+mod image;
+
+pub use arena::parse_arena;
+pub use export::{ObstacleExport, RectMm};
+pub use grid::Grid;
+
+use crate::pose::Pose;
+
+use std::path::Path;
+
+use crate::error::{EmuError, Result};
+
+/// KiKS's wall border around every arena, mm (`KIKS_WALL_WIDTH`).
+pub const BORDER_MM: usize = 128;
+/// The largest arena side accepted, mm (a 4 m arena is far beyond any KiKS experiment).
+pub const MAX_SIDE_MM: usize = 4000;
+/// The smallest arena side accepted, mm (KiKS's minimum arena, spec 6.3).
+pub const MIN_SIDE_MM: usize = 100;
+/// Grey level of ARENA walls (code 1) and of the border: white, like KiKS's default walls.
+pub const WALL_GREY: u8 = 255;
+/// Grey level of a ball (spec 6.3).
+pub const BALL_GREY: u8 = 25;
+/// Grey level of a cylinder (spec 6.3).
+pub const CYLINDER_GREY: u8 = 70;
+/// Ball radius, mm (spec 6.3).
+pub const BALL_RADIUS_MM: f64 = 32.0;
+/// Cylinder radius, mm (spec 6.3).
+pub const CYLINDER_RADIUS_MM: f64 = 16.0;
+
+/// A light source (ARENA code 2), seen by the ambient sensors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// World x, mm.
+    pub x: f64,
+    /// World y, mm.
+    pub y: f64,
+}
+
+/// A round object painted into the world (ARENA codes 3 and 4). Objects do not move here.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoundObject {
+    /// Centre x, mm.
+    pub x: f64,
+    /// Centre y, mm.
+    pub y: f64,
+    /// Radius, mm.
+    pub radius: f64,
+    /// Grey level.
+    pub grey: u8,
+}
+
+/// A world the robot lives in: the colour grid (0 = free), lights, objects and a start pose.
+#[derive(Debug, Clone)]
+pub struct World {
+    name: String,
+    grid: Grid,
+    lights: Vec<Light>,
+    objects: Vec<RoundObject>,
+    start: Pose,
+}
+
+impl World {
+    /// A world from an arena colour matrix (row-major, `height` rows of `width` cells, row 1
+    /// first; 0 = free, any other value = a wall of that grey), lights, objects and a start pose.
+    /// The 128 mm border is added around it.
+    pub fn from_cells(
+        name: impl Into<String>,
+        width: usize,
+        height: usize,
+        cells: &[u8],
+        lights: Vec<Light>,
+        objects: Vec<RoundObject>,
+        start: Pose,
+    ) -> Result<World> {
+        check_size(width, height)?;
+        if cells.len() != width * height {
+            return Err(EmuError::World(format!(
+                "{} cells given for a {width} × {height} arena",
+                cells.len()
+            )));
+        }
+        let mut grid = Grid::new(width, height, BORDER_MM, WALL_GREY);
+        for row in 0..height {
+            for col in 0..width {
+                grid.set_arena(row, col, cells[row * width + col]);
+            }
+        }
+        for o in &objects {
+            grid.paint_disc(o.x, o.y, o.radius, o.grey);
+        }
+        Ok(World {
+            name: name.into(),
+            grid,
+            lights,
+            objects,
+            start,
+        })
+    }
+
+    /// A built-in world (`empty`, `fig11`, `fig15`) or a world file (ARENA text matrix, or a
+    /// PNG/TIFF/PGM image), chosen the way `--world NAME|FILE` does.
+    pub fn load(name_or_path: &str) -> Result<World> {
+        if let Some(world) = builtin::builtin(name_or_path) {
+            return world;
+        }
+        let path = Path::new(name_or_path);
+        if !path.exists() {
+            return Err(EmuError::WorldFile {
+                path: path.to_path_buf(),
+                problem: format!(
+                    "no such file (and not a built-in world: {})",
+                    builtin::NAMES.join(", ")
+                ),
+            });
+        }
+        if image::is_image(path) {
+            image::load(path)
+        } else {
+            arena::load(path)
+        }
+    }
+
+    /// The world's name (built-in name or file name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Arena width (columns), mm.
+    pub fn width_mm(&self) -> usize {
+        self.grid.width()
+    }
+
+    /// Arena height (rows), mm.
+    pub fn height_mm(&self) -> usize {
+        self.grid.height()
+    }
+
+    /// The colour grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Light sources.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// Round objects.
+    pub fn objects(&self) -> &[RoundObject] {
+        &self.objects
+    }
+
+    /// The robot's start pose.
+    pub fn start(&self) -> Pose {
+        self.start
+    }
+
+    /// The grey level at world point (x, y): 0 = free, anything else a wall (outside the grid:
+    /// a wall).
+    pub fn colour_at(&self, x: f64, y: f64) -> u8 {
+        self.grid.colour_at(x, y)
+    }
+
+    /// True when a disc of `radius` mm centred at (x, y) touches no wall.
+    pub fn disc_is_free(&self, x: f64, y: f64, radius: f64) -> bool {
+        self.grid.disc_is_free(x, y, radius)
+    }
+
+    /// The world's obstacles, as rectangles and circles for scoring (see [`ObstacleExport`]).
+    pub fn export(&self) -> ObstacleExport {
+        export::export(self)
+    }
+}
+
+/// Checks an arena's size against KiKS's minimum and our maximum.
+pub(crate) fn check_size(width: usize, height: usize) -> Result<()> {
+    for (what, side) in [("width", width), ("height", height)] {
+        if side < MIN_SIDE_MM {
+            return Err(EmuError::World(format!(
+                "arena {what} {side} mm is below the minimum of {MIN_SIDE_MM} mm"
+            )));
+        }
+        if side > MAX_SIDE_MM {
+            return Err(EmuError::World(format!(
+                "arena {what} {side} mm exceeds the maximum of {MAX_SIDE_MM} mm"
+            )));
+        }
+    }
+    Ok(())
+}
