@@ -113,6 +113,23 @@ impl<M: MotionModel> FastSlam<M> {
         })
     }
 
+    /// A filter whose particles all start at `initial_pose` sharing one prior `map` (O(1) per
+    /// particle: the map is persistent). Landmark ids of the prior are kept, so known-association
+    /// observations can refer to them.
+    pub fn with_map(
+        motion: M,
+        sensor: RangeBearing,
+        config: Config,
+        initial_pose: Pose,
+        map: LandmarkMap,
+    ) -> Result<Self, FastSlamError> {
+        let mut f = Self::new(motion, sensor, config, initial_pose)?;
+        for p in &mut f.particles {
+            p.map = map.clone();
+        }
+        Ok(f)
+    }
+
     /// The configuration.
     pub fn config(&self) -> &Config {
         &self.config

@@ -1,0 +1,191 @@
+//! FastSLAM benchmarks (criterion, kept short).
+//!
+//! * `particle_update/M{m}/K{k}`: one FastSLAM 1.0 step (predict + 5 known-association
+//!   observations + low-variance resampling every step) with M particles and a prior map of K
+//!   landmarks shared by all particles; throughput in particle updates.
+//! * `map_update_resample/{persistent,naive_vec}/K{k}`: the map work of one step for 100
+//!   particles, persistent tree (O(log K) per touched landmark, O(1) copy) against the naive
+//!   deep copy of a `Vec` per particle on resampling (O(K)), measured in the same run.
+//! * `scenario/...`: Bailey's webmap and the PythonRobotics example, 100 particles, known
+//!   association, FastSLAM 1.0 and 2.0; an iteration includes the scenario's simulation, which
+//!   is cheap beside the filter (the subcommands' `wall_time_s` excludes it).
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use khepera::experiments::{bailey, python_robotics, FilterOptions};
+use khepera::fastslam::{
+    Algorithm, Association, Config, FastSlam, Landmark, LandmarkMap, Observation, Pose,
+    RangeBearing, ResampleMode, Unicycle, VelocityControl,
+};
+use nalgebra::{Matrix2, Vector2};
+use rand::{rngs::StdRng, RngExt, SeedableRng};
+
+fn grid_map(k: usize) -> (LandmarkMap, Vec<Vector2<f64>>) {
+    let side = (k as f64).sqrt().ceil() as usize;
+    let mut map = LandmarkMap::new();
+    let mut pts = Vec::with_capacity(k);
+    for i in 0..k {
+        let p = Vector2::new((i % side) as f64 * 5.0, (i / side) as f64 * 5.0);
+        map.insert(Landmark {
+            mean: p,
+            cov: Matrix2::identity() * 0.01,
+            count: 1,
+            observed: 1,
+        });
+        pts.push(p);
+    }
+    (map, pts)
+}
+
+fn particle_update(c: &mut Criterion) {
+    let mut g = c.benchmark_group("particle_update");
+    g.sample_size(10)
+        .measurement_time(std::time::Duration::from_millis(1500))
+        .warm_up_time(std::time::Duration::from_millis(300));
+    for &k in &[100usize, 1000, 10_000] {
+        let (map, pts) = grid_map(k);
+        for &m in &[10usize, 100, 1000] {
+            let config = Config {
+                particles: m,
+                association: Association::Known,
+                resample: ResampleMode::Always,
+                ..Config::default()
+            };
+            let motion = Unicycle {
+                sigma_v: 0.05,
+                sigma_omega: 0.01,
+            };
+            let sensor = RangeBearing::from_std(0.1, 0.01);
+            let mut slam = FastSlam::with_map(
+                motion,
+                sensor,
+                config,
+                Pose::new(1.0, 1.0, 0.3),
+                map.clone(),
+            )
+            .unwrap();
+            let mut rng = StdRng::seed_from_u64(1);
+            let u = VelocityControl {
+                v: 0.0,
+                omega: 0.0,
+                dt: 0.1,
+            };
+            g.throughput(Throughput::Elements(m as u64));
+            g.bench_with_input(
+                BenchmarkId::new(format!("M{m}"), format!("K{k}")),
+                &k,
+                |b, _| {
+                    b.iter(|| {
+                        let obs: Vec<Observation> = (0..5)
+                            .map(|_| {
+                                let id = rng.random_range(0..k);
+                                let d = pts[id] - Vector2::new(1.0, 1.0);
+                                Observation::with_id(d.norm().max(0.5), d.y.atan2(d.x) - 0.3, id)
+                            })
+                            .collect();
+                        black_box(slam.step(&u, &obs, &mut rng))
+                    })
+                },
+            );
+        }
+    }
+    g.finish();
+}
+
+fn map_update_resample(c: &mut Criterion) {
+    let mut g = c.benchmark_group("map_update_resample");
+    g.sample_size(10)
+        .measurement_time(std::time::Duration::from_millis(1500))
+        .warm_up_time(std::time::Duration::from_millis(300));
+    const M: usize = 100;
+    for &k in &[100usize, 1000, 10_000] {
+        let (map, _) = grid_map(k);
+        let naive: Vec<Landmark> = map.iter().map(|(_, l)| *l).collect();
+        let mut rng = StdRng::seed_from_u64(2);
+        let mut maps = vec![map.clone(); M];
+        g.throughput(Throughput::Elements(M as u64));
+        g.bench_with_input(
+            BenchmarkId::new("persistent", format!("K{k}")),
+            &k,
+            |b, _| {
+                b.iter(|| {
+                    for m in &mut maps {
+                        for _ in 0..5 {
+                            m.update(rng.random_range(0..k), |l| l.mean.x += 1e-6);
+                        }
+                    }
+                    let picks: Vec<usize> = (0..M).map(|_| rng.random_range(0..M)).collect();
+                    maps = picks.iter().map(|&i| maps[i].clone()).collect();
+                    black_box(maps.len())
+                })
+            },
+        );
+        let mut vecs = vec![naive.clone(); M];
+        g.bench_with_input(
+            BenchmarkId::new("naive_vec", format!("K{k}")),
+            &k,
+            |b, _| {
+                b.iter(|| {
+                    for v in &mut vecs {
+                        for _ in 0..5 {
+                            v[rng.random_range(0..k)].mean.x += 1e-6;
+                        }
+                    }
+                    let picks: Vec<usize> = (0..M).map(|_| rng.random_range(0..M)).collect();
+                    vecs = picks.iter().map(|&i| vecs[i].clone()).collect();
+                    black_box(vecs.len())
+                })
+            },
+        );
+    }
+    g.finish();
+}
+
+fn scenarios(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scenario");
+    g.sample_size(10)
+        .measurement_time(std::time::Duration::from_secs(3))
+        .warm_up_time(std::time::Duration::from_millis(300));
+    let opts = |algorithm| FilterOptions {
+        particles: 100,
+        algorithm,
+        association: Association::Known,
+        resample: ResampleMode::EffectiveBelow(0.75),
+        seed: 1,
+    };
+    let dir = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/bailey-webmap"
+    ));
+    if let Ok(sc) = bailey::Scenario::load(dir) {
+        for (name, alg) in [
+            ("bailey_fastslam1_M100_known", Algorithm::FastSlam1),
+            ("bailey_fastslam2_M100_known", Algorithm::FastSlam2),
+        ] {
+            g.bench_function(name, |b| {
+                b.iter(|| {
+                    black_box(
+                        bailey::run(&sc, &opts(alg), true)
+                            .unwrap()
+                            .report
+                            .pose_rmse_m,
+                    )
+                })
+            });
+        }
+    }
+    for (name, alg) in [
+        ("python_robotics_fastslam1_M100_known", Algorithm::FastSlam1),
+        ("python_robotics_fastslam2_M100_known", Algorithm::FastSlam2),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(python_robotics::run(&opts(alg)).unwrap().report.pose_rmse_m))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, particle_update, map_update_resample, scenarios);
+criterion_main!(benches);
