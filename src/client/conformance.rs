@@ -3,8 +3,9 @@
 //! byte, then behaviour through the client: a `C` move reaches its target and `K` reports it, `K`
 //! modes after `D`/`C`/`P`, pipelining, resynchronisation after garbage, local range refusal.
 //!
-//! A check that fails is run again (up to the client's retries), so a line with rare corrupted
-//! bytes still passes while a robot that answers wrongly every time fails.
+//! Each exchange of a vector, and each behaviour check, is run again when it fails (up to the
+//! client's retries), so a line with rare corrupted bytes still passes while a robot that
+//! answers wrongly every time fails.
 
 use std::time::Duration;
 
@@ -97,13 +98,28 @@ fn err(e: ClientError) -> String {
     e.to_string()
 }
 
-/// Plays one vector case; `Ok` with a summary or `Err` with the first mismatch.
-fn play_case<T: Transport>(client: &mut Client<T>, case: &Case) -> Result<String, String> {
-    client.discard_input().map_err(err)?;
+/// Splits a case into exchanges: one or more sends, then the replies they get.
+fn exchanges(case: &Case) -> Vec<&[Step]> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..case.steps.len() {
+        if matches!(case.steps[i], Step::Send(_)) && matches!(case.steps[i - 1], Step::Expect(_)) {
+            out.push(&case.steps[start..i]);
+            start = i;
+        }
+    }
+    if start < case.steps.len() {
+        out.push(&case.steps[start..]);
+    }
+    out
+}
+
+/// Plays one exchange: writes its sends, reads its replies; `Err` with the first mismatch.
+fn play_exchange<T: Transport>(client: &mut Client<T>, steps: &[Step]) -> Result<usize, String> {
     let line_timeout = client.config().timeout_for(&Command::ReadProximity);
     let tool_timeout = client.config().tool_timeout;
     let mut checked = 0;
-    for step in &case.steps {
+    for step in steps {
         match step {
             Step::Send(bytes) => client.send_bytes(bytes).map_err(err)?,
             Step::Expect(expect) => {
@@ -129,8 +145,40 @@ fn play_case<T: Transport>(client: &mut Client<T>, case: &Case) -> Result<String
             }
         }
     }
-    client.discard_input().map_err(err)?;
-    Ok(format!("{checked} replies"))
+    Ok(checked)
+}
+
+/// Plays one vector case, each exchange retried (after a drain) up to `attempts` times, so a
+/// line with rare corrupted bytes passes while a robot that answers wrongly every time fails.
+/// Returns the summary and the most runs an exchange needed.
+fn play_case<T: Transport>(
+    client: &mut Client<T>,
+    case: &Case,
+    attempts: u32,
+) -> (Result<String, String>, u32) {
+    let mut checked = 0;
+    let mut most = 1;
+    for (index, steps) in exchanges(case).into_iter().enumerate() {
+        let mut outcome = Err(String::new());
+        for attempt in 1..=attempts.max(1) {
+            // Stale input can only be there at the start of a case or after a failed attempt.
+            if index == 0 || attempt > 1 {
+                if let Err(e) = client.discard_input() {
+                    return (Err(err(e)), attempt);
+                }
+            }
+            outcome = play_exchange(client, steps);
+            most = most.max(attempt);
+            if outcome.is_ok() {
+                break;
+            }
+        }
+        match outcome {
+            Ok(n) => checked += n,
+            Err(e) => return (Err(e), most),
+        }
+    }
+    (Ok(format!("{checked} replies")), most)
 }
 
 fn skip_reason(case: &Case, options: &Options, baud: u32) -> Option<&'static str> {
@@ -224,8 +272,9 @@ fn pipelining<T: Transport>(c: &mut Client<T>, _: &Options) -> Result<String, St
 fn resynchronises<T: Transport>(c: &mut Client<T>, _: &Options) -> Result<String, String> {
     let garbage: [&[u8]; 3] = [b"\xff\xfe\x01garbage\n", &[b'Q'; 300], b"D,1,2,3,4,5\n"];
     for bytes in garbage {
-        c.raw_bytes(bytes).map_err(err)?;
-        c.raw_bytes(b"\n").map_err(err)?;
+        c.send_bytes(bytes).map_err(err)?;
+        c.send_bytes(b"\n").map_err(err)?;
+        c.discard_input().map_err(err)?;
         c.version()
             .map_err(|e| format!("after {:?}: {e}", bytes.escape_ascii().to_string()))?;
     }
@@ -304,8 +353,9 @@ pub fn run<T: Transport>(
                         log::info!("skipped vectors/{file}/{}: {why}", case.name);
                         continue;
                     }
-                    let (passed, attempts, detail) =
-                        rerun(options.attempts, || play_case(client, case));
+                    let (outcome, attempts) = play_case(client, case, options.attempts);
+                    let passed = outcome.is_ok();
+                    let detail = outcome.unwrap_or_else(|e| e);
                     push(
                         CheckResult {
                             name: format!("vectors/{file}/{}", case.name),

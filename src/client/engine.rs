@@ -18,8 +18,9 @@ const MAX_REPLY_CHARS: u64 = 48;
 const MAX_TURRET_REPLY_CHARS: u64 = 160;
 
 /// Substrings that mark a line of the reset banner (spec 1.4), matched case-insensitively.
-pub const BANNER_MARKERS: [&str; 5] = [
+pub const BANNER_MARKERS: [&str; 6] = [
     "minirobot",
+    "ukos",
     "serial communication protocol",
     "ukernel",
     "edoardo franzi",
@@ -135,10 +136,11 @@ pub(crate) fn classify(line: Result<String, LineError>, command: &Command) -> Li
             }
         }
     };
-    if is_banner(&text) {
+    let parsed = Response::parse(&text);
+    if is_banner(&text) && !parsed.as_ref().is_ok_and(|r| r.answers(command)) {
         return Line::Banner(text);
     }
-    match Response::parse(&text) {
+    match parsed {
         Ok(r) if r.answers(command) => match r.validate() {
             Ok(()) => Line::Answer(r),
             Err(e) => Line::Garbled {
@@ -182,7 +184,9 @@ impl Engine {
 
     /// Bytes read while draining: only a banner matters (it means the robot restarted).
     pub(crate) fn absorb(&mut self, bytes: &[u8]) {
-        self.silent = 0;
+        if !bytes.is_empty() {
+            self.silent = 0;
+        }
         self.decoder.push(bytes);
         while let Some(line) = self.decoder.next_line() {
             if let Ok(text) = line {
@@ -194,8 +198,10 @@ impl Engine {
         }
     }
 
-    /// Ends a drain: forgets partial input.
+    /// Ends a drain: looks for a banner in the lines still buffered, then forgets them and any
+    /// partial input.
     pub(crate) fn drained(&mut self) {
+        self.absorb(&[]);
         self.decoder.clear();
     }
 

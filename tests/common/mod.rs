@@ -89,6 +89,8 @@ pub struct Options {
     pub faults: Option<String>,
     /// Extra arguments.
     pub extra: Vec<String>,
+    /// The `--link` path (default `<tempdir>/robot`), to restart an emulator on the same link.
+    pub link: Option<PathBuf>,
 }
 
 impl Default for Options {
@@ -100,6 +102,7 @@ impl Default for Options {
             no_pacing: true,
             faults: None,
             extra: Vec::new(),
+            link: None,
         }
     }
 }
@@ -108,7 +111,10 @@ impl Emulator {
     /// Starts the emulator with `--link <tempdir>/robot` and waits for its pty path.
     pub fn start(options: Options) -> Emulator {
         let dir = tempfile::tempdir().expect("tempdir");
-        let link = dir.path().join("robot");
+        let link = options
+            .link
+            .clone()
+            .unwrap_or_else(|| dir.path().join("robot"));
         let stderr = File::create(dir.path().join("emu.stderr")).expect("stderr file");
         let mut cmd = Command::new(emulator_binary());
         cmd.arg("--world")

@@ -1,0 +1,212 @@
+//! The client against the real emulator binary over a real pty: the typed API, the conformance
+//! suite through injected corruption, detectable faults never returned as values, stalls,
+//! restarts, an unplugged port (emulator killed) and `--reconnect`.
+
+mod common;
+
+use std::time::Duration;
+
+use common::{Emulator, Options};
+use khepera::client::conformance;
+use khepera::client::{open_serial, Client, ClientConfig, ErrorKind, SerialTransport};
+use khepera::protocol::{ControlMode, LedAction, Profile, WheelProfile};
+
+/// Checks the emulator is known to fail today, reported to its owner: its banner lines start with
+/// a space (" Serial Communication Protocol") where `tools.vectors` wants the exact line. Remove
+/// the entry when the emulator or the vector changes.
+const KNOWN_EMULATOR_DIVERGENCES: [&str; 1] = ["vectors/tools/tool_restart"];
+
+fn fast() -> ClientConfig {
+    ClientConfig {
+        base_timeout: Duration::from_millis(150),
+        quiet: Duration::from_millis(20),
+        tool_timeout: Duration::from_millis(500),
+        ..ClientConfig::default()
+    }
+}
+
+fn connect(emu: &Emulator, config: ClientConfig) -> Client<SerialTransport> {
+    open_serial(&emu.link, 9600, config).unwrap_or_else(|e| panic!("open {:?}: {e}", emu.link))
+}
+
+fn faulty(spec: &str) -> Emulator {
+    Emulator::start(Options {
+        faults: Some(spec.into()),
+        ..Options::default()
+    })
+}
+
+#[test]
+fn the_typed_api_drives_the_emulator() {
+    let emu = Emulator::start(Options::default());
+    let mut robot = connect(&emu, fast());
+    assert!(!robot.version().expect("B").bios.is_empty());
+    robot.set_position_counters(0, 0).expect("G");
+    robot
+        .set_profile(Profile::PerWheel {
+            left: WheelProfile::RESET,
+            right: WheelProfile::RESET,
+        })
+        .expect("J");
+    robot.move_to(1000, -1000).expect("C");
+    let k = robot
+        .wait_on_target(Duration::from_secs(20), Duration::from_millis(10))
+        .expect("on target");
+    assert_eq!([k.left.mode, k.right.mode], [ControlMode::Position; 2]);
+    let h = robot.read_position().expect("H");
+    assert!(
+        (h.left - 1000).abs() <= 10 && (h.right + 1000).abs() <= 10,
+        "{h:?}"
+    );
+    robot.set_speed(5, 5).expect("D");
+    assert_eq!(
+        robot.motion_status().expect("K").left.mode,
+        ControlMode::Speed
+    );
+    robot.set_pwm(30, 30).expect("P");
+    assert_eq!(
+        robot.motion_status().expect("K").right.mode,
+        ControlMode::Pwm
+    );
+    robot.stop().expect("stop");
+    assert!(robot
+        .read_proximity()
+        .expect("N")
+        .iter()
+        .all(|v| *v <= 1023));
+    assert!(robot.read_ambient().expect("O").iter().all(|v| *v <= 1023));
+    robot.read_analog(6).expect("I");
+    robot.read_speed().expect("E");
+    for action in [LedAction::On, LedAction::Off, LedAction::Toggle] {
+        robot.led(1, action).expect("L");
+    }
+    robot.write_bus(7, 3).expect("W");
+    robot.read_bus(3).expect("R");
+    robot.set_speed_pid(3800, 800, 100).expect("A");
+    robot.set_position_pid(3000, 20, 4000).expect("F");
+    assert_eq!(robot.restarts(), 0);
+}
+
+#[test]
+fn conformance_passes_through_one_percent_corruption() {
+    let emu = faulty("corrupt=0.01");
+    let mut robot = connect(&emu, fast());
+    let options = conformance::Options {
+        attempts: 6,
+        ..conformance::Options::default()
+    };
+    let results = conformance::run(&mut robot, &options, |_| {});
+    let failed: Vec<String> = results
+        .iter()
+        .filter(|r| !r.passed && !KNOWN_EMULATOR_DIVERGENCES.contains(&r.name.as_str()))
+        .map(|r| r.line())
+        .collect();
+    assert!(results.len() > 50, "only {} checks ran", results.len());
+    assert!(failed.is_empty(), "failed checks:\n{failed:#?}");
+}
+
+#[test]
+fn corrupted_replies_are_detected_never_returned() {
+    let emu = faulty("corrupt=0.05");
+    let mut robot = connect(
+        &emu,
+        ClientConfig {
+            retries: 0,
+            ..fast()
+        },
+    );
+    // Counters at a known value while the robot stands still: every value read must be exactly it.
+    let mut set = false;
+    for _ in 0..20 {
+        if robot.set_position_counters(1234, -5678).is_ok() {
+            set = true;
+            break;
+        }
+    }
+    assert!(set, "G never acknowledged");
+    let (mut good, mut detected) = (0, 0);
+    for _ in 0..200 {
+        match robot.read_position() {
+            Ok(h) => {
+                assert_eq!(
+                    (h.left, h.right),
+                    (1234, -5678),
+                    "a corrupted reply became a value"
+                );
+                good += 1;
+            }
+            Err(e) => {
+                assert!(
+                    matches!(e.kind(), ErrorKind::BadReply | ErrorKind::Timeout),
+                    "{e}"
+                );
+                detected += 1;
+            }
+        }
+    }
+    // At 5 % a byte, a 13-byte reply is hit about half the time: both outcomes must occur.
+    assert!(good > 0 && detected > 0, "good {good}, detected {detected}");
+}
+
+#[test]
+fn a_stalled_robot_is_reported_as_stalled() {
+    let emu = faulty("stall=5000,stall_rate=1");
+    let mut robot = connect(
+        &emu,
+        ClientConfig {
+            retries: 2,
+            ..fast()
+        },
+    );
+    let err = robot.read_position().unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::Stalled, "{err}");
+}
+
+#[test]
+fn a_restarted_robot_is_reported_as_restarted() {
+    let emu = faulty("restart=1");
+    let mut robot = connect(&emu, fast());
+    let err = robot.read_position().unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::Restarted, "{err}");
+    assert_eq!(robot.restarts(), 1);
+}
+
+#[test]
+fn killing_the_emulator_gives_an_io_error_without_hanging() {
+    let mut emu = Emulator::start(Options::default());
+    let mut robot = connect(&emu, fast());
+    robot.read_position().expect("H");
+    emu.kill();
+    let err = robot.read_position().unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::Io, "{err}");
+    let err = robot.stop().unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::Io, "{err}");
+}
+
+#[test]
+fn reconnect_reopens_the_link_after_the_robot_comes_back() {
+    let mut first = Emulator::start(Options::default());
+    let link = first.link.clone();
+    let mut robot = connect(
+        &first,
+        ClientConfig {
+            reconnect: true,
+            ..fast()
+        },
+    );
+    robot.set_position_counters(50, 50).expect("G");
+    first.kill();
+    let second = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(300));
+        Emulator::start(Options {
+            link: Some(link),
+            ..Options::default()
+        })
+    });
+    // The read fails on the dead link, reopens the link when the new emulator publishes it, and
+    // is retried (H is idempotent): the fresh robot's counters are zero.
+    let h = robot.read_position().expect("H after reconnect");
+    assert_eq!((h.left, h.right), (0, 0));
+    drop(second.join().expect("second emulator"));
+    drop(first);
+}
