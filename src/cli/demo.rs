@@ -33,6 +33,10 @@ pub struct Args {
     /// Seed of the emulator (sensor noise, wheel slip); the filter's seed is --seed.
     #[arg(long, default_value_t = 1)]
     pub emu_seed: u64,
+    /// The emulated robot's per-wheel odometry gain error `L,R` (khepera-emu --odometry-error):
+    /// each wheel travels (1+e) times what its encoder counts, so dead reckoning drifts.
+    #[arg(long, default_value = "0.01,-0.01")]
+    pub odometry_error: String,
     /// The SLAM settings (the plan defaults to the world's name for fig11 and fig15).
     #[command(flatten)]
     pub settings: SlamSettings,
@@ -93,7 +97,13 @@ pub struct Emulator {
 
 impl Emulator {
     /// Starts `khepera-emu --world W --link DIR/robot --clock link --no-pacing --truth TRUTH --seed S`.
-    pub fn start(world: &str, dir: &Path, truth: &Path, seed: u64) -> anyhow::Result<Emulator> {
+    pub fn start(
+        world: &str,
+        dir: &Path,
+        truth: &Path,
+        seed: u64,
+        odometry_error: &str,
+    ) -> anyhow::Result<Emulator> {
         let binary = emulator_binary()?;
         let stderr =
             std::fs::File::create(dir.join("emu.stderr")).context("creating emu.stderr")?;
@@ -107,6 +117,8 @@ impl Emulator {
             .arg(truth)
             .arg("--seed")
             .arg(seed.to_string())
+            .arg("--odometry-error")
+            .arg(odometry_error)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::from(stderr))
@@ -168,6 +180,7 @@ pub struct DemoRun {
 pub fn run_on_emulator(
     world: &str,
     emu_seed: u64,
+    odometry_error: &str,
     settings: &SlamSettings,
     out: &Path,
     interrupt: &AtomicBool,
@@ -193,7 +206,7 @@ pub fn run_on_emulator(
     }
     let prepared = settings.prepare()?;
     let truth_path = out.join("truth.csv");
-    let mut emu = Emulator::start(world, out, &truth_path, emu_seed)?;
+    let mut emu = Emulator::start(world, out, &truth_path, emu_seed, odometry_error)?;
     let mut client = open_serial(&emu.pty, 9600, ClientConfig::default())
         .with_context(|| format!("opening the emulator's pty {}", emu.pty.display()))?;
     let record = drive(&mut client, &prepared, interrupt)?;
@@ -235,6 +248,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let demo = run_on_emulator(
         &args.world,
         args.emu_seed,
+        &args.odometry_error,
         &args.settings,
         &args.out,
         &interrupt,
@@ -295,6 +309,12 @@ pub struct CompareArgs {
     /// Number of particles.
     #[arg(long, default_value_t = 50)]
     pub particles: usize,
+    /// Probability per step that the robot was blocked.
+    #[arg(long, default_value_t = 0.1)]
+    pub slip: f64,
+    /// The emulated robot's odometry gain error `L,R`.
+    #[arg(long, default_value = "0.01,-0.01")]
+    pub odometry_error: String,
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
@@ -307,12 +327,12 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
         bail!("--seeds {} is not in 1..=100", args.seeds);
     }
     let interrupt = interrupt_flag();
-    let mut table = String::from("| world | sensor model | resampling | pose RMSE mm | landmark error mm | obstacles found | false landmarks | landmarks |\n|---|---|---|---|---|---|---|---|\n");
+    let mut table = String::from("| world | sensor model | resampling | pose RMSE mm | dead reckoning mm | landmark error mm | obstacles found | false landmarks | landmarks |\n|---|---|---|---|---|---|---|---|---|\n");
     for world in &args.worlds {
         for model in &args.models {
             for resample in &args.resample {
-                let (mut rmse, mut lerr, mut found, mut falses, mut lms) =
-                    (vec![], vec![], vec![], vec![], vec![]);
+                let (mut rmse, mut odo, mut lerr, mut found, mut falses, mut lms) =
+                    (vec![], vec![], vec![], vec![], vec![], vec![]);
                 let mut total = 0;
                 for seed in 1..=args.seeds {
                     let name = format!("{world}-{model:?}-{resample:?}-{seed}").to_lowercase();
@@ -324,14 +344,22 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                         resample: *resample,
                         seed: Some(seed),
                         step_timeout_s: 30.0,
+                        slip: args.slip,
                     };
-                    let run =
-                        run_on_emulator(world, seed, &settings, &args.out.join(&name), &interrupt)?;
+                    let run = run_on_emulator(
+                        world,
+                        seed,
+                        &args.odometry_error,
+                        &settings,
+                        &args.out.join(&name),
+                        &interrupt,
+                    )?;
                     if let Some(e) = &run.record.error {
                         bail!("{name}: {e}");
                     }
                     let s = run.score;
                     rmse.extend(s.pose_rmse_mm);
+                    odo.extend(s.odometry_rmse_mm);
                     lerr.extend(s.landmark_error_mm);
                     found.push(s.obstacles_found as f64);
                     falses.push(s.false_landmarks as f64);
@@ -349,8 +377,9 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                 let f = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{v:.1}"));
                 table.push_str(
                     &format!(
-                    "| {world} | {model:?} | {resample:?} | {} | {} | {} of {total} | {} | {} |\n",
+                    "| {world} | {model:?} | {resample:?} | {} | {} | {} | {} of {total} | {} | {} |\n",
                     f(mean(&rmse)),
+                    f(mean(&odo)),
                     f(mean(&lerr)),
                     f(mean(&found)),
                     f(mean(&falses)),

@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod bridge;
+mod calibrate;
 mod common;
 mod conformance;
 mod console;
@@ -53,6 +54,8 @@ pub enum Command {
     Dataset(dataset::Args),
     /// FastSLAM on the robot: drive a plan, map the arena (the report's system).
     Slam(slam::Args),
+    /// Build the look-up table on a real robot, guided (place the obstacle, press Enter).
+    Calibrate(calibrate::Args),
     /// Score a SLAM run against the emulator's ground truth.
     Score(score::Args),
     /// The demo: khepera-emu on the report's arena, the SLAM controller on it, scores and plots.
@@ -88,6 +91,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Synthetic(args) => synthetic::run(args),
         Command::Dataset(args) => dataset::run(args),
         Command::Slam(args) => slam::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::Score(args) => score::run(args),
         Command::Demo(args) => demo::run(args),
         Command::SlamCompare(args) => demo::compare(args),

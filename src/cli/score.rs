@@ -26,8 +26,9 @@ pub struct Args {
 pub fn text(s: &Score) -> String {
     let mm = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.1} mm"));
     format!(
-        "pose RMSE {} (heading {}), final pose error {}\nlandmarks: {}, mean distance to their obstacle's boundary {}\nobstacles found {} of {}, false landmarks {}, near the border wall {}\nsteps matched to truth {} of {}",
+        "pose RMSE {} (dead reckoning {}), heading RMSE {}, final pose error {}\nlandmarks: {}, mean distance to their obstacle's boundary {}\nobstacles found {} of {}, false landmarks {}, near the border wall {}\nsteps matched to truth {} of {}",
         mm(s.pose_rmse_mm),
+        mm(s.odometry_rmse_mm),
         s.heading_rmse_deg.map_or("n/a".to_string(), |v| format!("{v:.1}°")),
         mm(s.final_pose_error_mm),
         s.landmarks,

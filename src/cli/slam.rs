@@ -74,6 +74,9 @@ pub struct SlamSettings {
     /// Seed of the filter's random numbers (printed; default: from the clock).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Probability per step that the robot was blocked (its body moved less than its wheels).
+    #[arg(long, default_value_t = 0.1)]
+    pub slip: f64,
     /// Longest a single move may take, seconds.
     #[arg(long, default_value_t = 30.0)]
     pub step_timeout_s: f64,
@@ -133,6 +136,9 @@ impl SlamSettings {
         if !(1..=100_000).contains(&self.particles) {
             bail!("--particles {} is not in 1..=100000", self.particles);
         }
+        if !(0.0..=1.0).contains(&self.slip) {
+            bail!("--slip {} is not a probability in 0..=1", self.slip);
+        }
         if !(self.step_timeout_s > 0.0 && self.step_timeout_s <= 3600.0) {
             bail!(
                 "--step-timeout-s {} is not in (0, 3600]",
@@ -149,6 +155,7 @@ impl SlamSettings {
             resample: self.resample.mode(),
             seed,
             step_timeout: Duration::from_secs_f64(self.step_timeout_s),
+            slip: self.slip,
             ..ControllerConfig::default()
         };
         Ok(Prepared {

@@ -26,6 +26,7 @@ use crate::fastslam::{
     WheelTravel,
 };
 
+use super::motion::SlipDrive;
 use super::output::{MapFile, MapLandmark, ParticleRow, PoseOut, TrajectoryRow, MAP_FORMAT};
 use super::plan::{Plan, StepKind};
 use super::sensor::{AveragedReading, Measurement, SensorModel};
@@ -56,6 +57,8 @@ pub struct ControllerConfig {
     pub noise_floor_mm: f64,
     /// New-landmark likelihood `p0` (the report: 0.001).
     pub new_landmark_likelihood: f64,
+    /// Probability per step that the robot was blocked (see [`SlipDrive`]).
+    pub slip: f64,
 }
 
 impl Default for ControllerConfig {
@@ -74,6 +77,7 @@ impl Default for ControllerConfig {
             noise_per_mm: 0.03,
             noise_floor_mm: 0.05,
             new_landmark_likelihood: 1e-3,
+            slip: 0.1,
         }
     }
 }
@@ -152,7 +156,7 @@ struct Run<'a> {
     cfg: &'a ControllerConfig,
     plan: &'a Plan,
     model: &'a SensorModel,
-    slam: FastSlam<DiffDrive>,
+    slam: FastSlam<SlipDrive>,
     rng: StdRng,
     record_rows: Vec<TrajectoryRow>,
     particles: Vec<ParticleRow>,
@@ -259,11 +263,21 @@ impl Run<'_> {
 pub fn make_filter(
     model: &SensorModel,
     cfg: &ControllerConfig,
-) -> Result<FastSlam<DiffDrive>, ControllerError> {
-    let motion = DiffDrive {
+) -> Result<FastSlam<SlipDrive>, ControllerError> {
+    let drive = DiffDrive {
         wheel_base: cfg.units.wheel_base_mm,
         noise_per_mm: cfg.noise_per_mm,
         noise_floor_mm: cfg.noise_floor_mm,
+    };
+    if !(0.0..=1.0).contains(&cfg.slip) {
+        return Err(ControllerError::Filter(format!(
+            "slip probability {} is not in 0..=1",
+            cfg.slip
+        )));
+    }
+    let motion = SlipDrive {
+        drive,
+        slip: cfg.slip,
     };
     let sensor = RangeBearing {
         r: model.nominal_covariance(),

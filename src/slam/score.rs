@@ -22,6 +22,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use khepera_protocol::RobotUnits;
+
+use crate::fastslam::{DiffDrive, MotionModel, Pose, WheelTravel};
+
 use super::output::{load_trajectory, read_bounded, MapFile, TrajectoryRow};
 use super::world::World;
 
@@ -48,6 +52,9 @@ pub struct TruthRow {
 pub struct Score {
     /// RMS position error over the matched steps, mm.
     pub pose_rmse_mm: Option<f64>,
+    /// RMS position error of dead reckoning (the encoders integrated, no SLAM) over the same
+    /// steps, mm: the baseline SLAM has to beat.
+    pub odometry_rmse_mm: Option<f64>,
     /// RMS heading error over the matched steps, degrees.
     pub heading_rmse_deg: Option<f64>,
     /// Final position error, mm.
@@ -191,6 +198,16 @@ pub fn score(
         }
     }
     let rms = |v: &[f64]| (!v.is_empty()).then(|| (v.iter().sum::<f64>() / v.len() as f64).sqrt());
+    let odometry = dead_reckoning(trajectory, &RobotUnits::KHEPERA_II);
+    let oq: Vec<f64> = odometry
+        .iter()
+        .zip(&matches)
+        .filter_map(|(p, m)| {
+            let t = truth[(*m)?];
+            let (x, y) = align.point(p.0, p.1);
+            Some((x - t.x).powi(2) + (y - t.y).powi(2))
+        })
+        .collect();
     let mut found = vec![false; world.obstacles.len()];
     let (mut errors, mut false_lm, mut wall_lm) = (Vec::new(), 0, 0);
     for lm in &map.landmarks {
@@ -212,6 +229,7 @@ pub fn score(
     }
     Score {
         pose_rmse_mm: rms(&sq),
+        odometry_rmse_mm: rms(&oq),
         heading_rmse_deg: rms(&hq).map(f64::to_degrees),
         final_pose_error_mm: sq.last().map(|v| v.sqrt()),
         landmark_error_mm: (!errors.is_empty())
@@ -224,6 +242,32 @@ pub fn score(
         steps_matched: matches.iter().filter(|m| m.is_some()).count(),
         steps_total: trajectory.len(),
     }
+}
+
+/// The poses dead reckoning gives from the trajectory's encoder counts (start frame, one per
+/// row): differential-drive odometry with the robot's pulse size and wheel base.
+pub fn dead_reckoning(trajectory: &[TrajectoryRow], units: &RobotUnits) -> Vec<(f64, f64, f64)> {
+    let drive = DiffDrive {
+        wheel_base: units.wheel_base_mm,
+        noise_per_mm: 0.0,
+        noise_floor_mm: 0.0,
+    };
+    let mut pose = Pose::new(0.0, 0.0, 0.0);
+    let mut prev: Option<(i64, i64)> = None;
+    trajectory
+        .iter()
+        .map(|r| {
+            if let Some((l, rr)) = prev {
+                let u = WheelTravel {
+                    left: (r.enc_left - l) as f64 * units.mm_per_pulse,
+                    right: (r.enc_right - rr) as f64 * units.mm_per_pulse,
+                };
+                pose = drive.predict(&pose, &u);
+            }
+            prev = Some((r.enc_left, r.enc_right));
+            (pose.x, pose.y, pose.z)
+        })
+        .collect()
 }
 
 /// Scores the run in `run_dir` (its `trajectory.csv` and `map.json`) against a truth file.
