@@ -10,12 +10,12 @@ pub const PROTOCOL_VERSION: &str = env!("CARGO_PKG_VERSION");
 pub fn banner() -> String {
     let lines = [
         "",
-        " khepera-emu: Khepera II firmware emulation (uKOS-style banner)",
+        "khepera-emu: Khepera II firmware emulation (uKOS-style banner)",
         concat!(
-            " ROM of minirobot KII emulated by khepera-emu ",
+            "ROM of minirobot KII emulated by khepera-emu ",
             env!("CARGO_PKG_VERSION")
         ),
-        " Serial Communication Protocol",
+        "Serial Communication Protocol",
     ];
     lines.iter().map(|l| format!("{l}\r\n")).collect()
 }

@@ -1,0 +1,9 @@
+//! End-to-end tests: the real `khepera-emu` binary, driven through its real pty.
+
+mod common;
+mod determinism;
+mod errors;
+mod physics;
+mod pty_basics;
+mod third_party;
+mod vectors;
