@@ -42,29 +42,43 @@ fn f(score: &serde_json::Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{key} missing in {score}"))
 }
 
-/// (world, extra flags, max pose RMSE mm, max landmark error mm, max false landmarks)
-/// Bounds: the measured values (README table) with a margin of about 1.5×.
-const CASES: [(&str, &[&str], f64, f64, f64); 2] = [
+/// (world, extra flags, max pose RMSE mm, max landmark error mm, max false landmarks, SLAM must
+/// beat dead reckoning). Bounds: the values measured with these seeds (fig11 weighted: 16.5 mm,
+/// 8.0 mm, 0 false, dead reckoning 27.1 mm; fig15 likelihood with the default 1 % odometry
+/// error: 138 mm, 16.7 mm, 5 false; fig15 lookup on an exact robot: 11.7 mm, 11.7 mm, 2 false)
+/// with a margin of about 1.5×.
+type Case = (&'static str, &'static [&'static str], f64, f64, f64, bool);
+const CASES: [Case; 3] = [
     (
         "fig11",
-        &["--seed", "1", "--emu-seed", "1"],
-        150.0,
+        &["--sensor-model", "weighted"],
+        30.0,
         15.0,
-        25.0,
+        2.0,
+        true,
     ),
     (
         "fig15",
-        &["--seed", "1", "--emu-seed", "1", "--sensor-model", "lookup"],
-        60.0,
+        &["--sensor-model", "likelihood"],
+        200.0,
+        25.0,
+        8.0,
+        false,
+    ),
+    (
+        "fig15",
+        &["--sensor-model", "lookup", "--odometry-error", "0,0"],
         20.0,
-        5.0,
+        18.0,
+        4.0,
+        false,
     ),
 ];
 
 #[test]
 fn the_report_arenas_are_mapped() {
-    for (world, flags, rmse, lerr, falses) in CASES {
-        let mut args = vec!["--world", world];
+    for (world, flags, rmse, lerr, falses, beats_odometry) in CASES {
+        let mut args = vec!["--world", world, "--seed", "1", "--emu-seed", "1"];
         args.extend_from_slice(flags);
         let (dir, s) = demo(&args);
         let found = f(&s, "obstacles_found");
@@ -74,6 +88,12 @@ fn the_report_arenas_are_mapped() {
             "{world}: not every obstacle found: {s}"
         );
         assert!(f(&s, "pose_rmse_mm") < rmse, "{world}: {s}");
+        if beats_odometry {
+            assert!(
+                f(&s, "pose_rmse_mm") < f(&s, "odometry_rmse_mm"),
+                "{world}: {s}"
+            );
+        }
         assert!(f(&s, "landmark_error_mm") < lerr, "{world}: {s}");
         assert!(f(&s, "false_landmarks") <= falses, "{world}: {s}");
         assert_eq!(f(&s, "steps_matched"), f(&s, "steps_total"), "{world}: {s}");

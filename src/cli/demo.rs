@@ -315,6 +315,15 @@ pub struct CompareArgs {
     /// The emulated robot's odometry gain error `L,R`.
     #[arg(long, default_value = "0.01,-0.01")]
     pub odometry_error: String,
+    /// FastSLAM version (1 or 2).
+    #[arg(long, default_value_t = 1)]
+    pub fastslam: u8,
+    /// New-landmark likelihood p0.
+    #[arg(long, default_value_t = 1e-3)]
+    pub p0: f64,
+    /// Motion-model wheel noise per mm.
+    #[arg(long, default_value_t = 0.03)]
+    pub noise_per_mm: f64,
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
@@ -345,6 +354,9 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                         seed: Some(seed),
                         step_timeout_s: 30.0,
                         slip: args.slip,
+                        fastslam: args.fastslam,
+                        p0: args.p0,
+                        noise_per_mm: args.noise_per_mm,
                     };
                     let run = run_on_emulator(
                         world,

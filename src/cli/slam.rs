@@ -9,7 +9,7 @@ use anyhow::bail;
 use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
 use khepera::client::{Client, Transport};
-use khepera::fastslam::ResampleMode;
+use khepera::fastslam::{Algorithm, ResampleMode};
 use khepera::slam::controller::{self, ControllerConfig, RunRecord};
 use khepera::slam::plan::Plan;
 use khepera::slam::plots::Truth;
@@ -74,6 +74,16 @@ pub struct SlamSettings {
     /// Seed of the filter's random numbers (printed; default: from the clock).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// FastSLAM version: 1 (poses from the motion model, as the report) or 2 (the measurement in
+    /// the proposal).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub fastslam: u8,
+    /// New-landmark likelihood p0 (the report: 0.001).
+    #[arg(long, default_value_t = 1e-3)]
+    pub p0: f64,
+    /// Wheel-travel noise of the motion model, standard deviation per mm travelled.
+    #[arg(long, default_value_t = 0.03)]
+    pub noise_per_mm: f64,
     /// Probability per step that the robot was blocked (its body moved less than its wheels).
     #[arg(long, default_value_t = 0.1)]
     pub slip: f64,
@@ -136,6 +146,12 @@ impl SlamSettings {
         if !(1..=100_000).contains(&self.particles) {
             bail!("--particles {} is not in 1..=100000", self.particles);
         }
+        if !(self.p0 > 0.0 && self.p0.is_finite()) {
+            bail!("--p0 {} must be a positive number", self.p0);
+        }
+        if !(0.0..=1.0).contains(&self.noise_per_mm) {
+            bail!("--noise-per-mm {} is not in 0..=1", self.noise_per_mm);
+        }
         if !(0.0..=1.0).contains(&self.slip) {
             bail!("--slip {} is not a probability in 0..=1", self.slip);
         }
@@ -156,6 +172,13 @@ impl SlamSettings {
             seed,
             step_timeout: Duration::from_secs_f64(self.step_timeout_s),
             slip: self.slip,
+            algorithm: if self.fastslam == 2 {
+                Algorithm::FastSlam2
+            } else {
+                Algorithm::FastSlam1
+            },
+            new_landmark_likelihood: self.p0,
+            noise_per_mm: self.noise_per_mm,
             ..ControllerConfig::default()
         };
         Ok(Prepared {

@@ -22,7 +22,7 @@ use thiserror::Error;
 
 use crate::client::{Client, ClientError, Transport};
 use crate::fastslam::{
-    Association, Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing, ResampleMode,
+    Algorithm, Association, Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing, ResampleMode,
     WheelTravel,
 };
 
@@ -59,6 +59,8 @@ pub struct ControllerConfig {
     pub new_landmark_likelihood: f64,
     /// Probability per step that the robot was blocked (see [`SlipDrive`]).
     pub slip: f64,
+    /// FastSLAM 1.0 or 2.0.
+    pub algorithm: Algorithm,
 }
 
 impl Default for ControllerConfig {
@@ -78,6 +80,7 @@ impl Default for ControllerConfig {
             noise_floor_mm: 0.05,
             new_landmark_likelihood: 1e-3,
             slip: 0.1,
+            algorithm: Algorithm::FastSlam1,
         }
     }
 }
@@ -284,6 +287,7 @@ pub fn make_filter(
     };
     let config = Config {
         particles: cfg.particles,
+        algorithm: cfg.algorithm,
         association: Association::MaximumLikelihood,
         new_landmark_likelihood: cfg.new_landmark_likelihood,
         resample: cfg.resample,
