@@ -153,10 +153,10 @@ pub struct VictoriaParkArgs {
     /// Steering noise std, rad (default √0.025).
     #[arg(long)]
     pub sigma_steer: Option<f64>,
-    /// Range noise std, m (default √0.025).
+    /// Range noise std, m (default 0.5; RFS-SLAM's √0.025 diverges here).
     #[arg(long)]
     pub sigma_range: Option<f64>,
-    /// Bearing noise std, rad (default √0.000025).
+    /// Bearing noise std, rad (default 0.02; RFS-SLAM's √0.000025 diverges here).
     #[arg(long)]
     pub sigma_bearing: Option<f64>,
     /// Existence counters with negative evidence (landmarks not seen inside 5..70 m, ±90°).

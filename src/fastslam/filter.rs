@@ -4,9 +4,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2};
 use rand::Rng;
 
 use super::config::{Algorithm, Association, Config};
-use super::geometry::{
-    gaussian_log_pdf2, log_sum_exp, mahalanobis2, sample_gaussian3, wrap_angle, Pose,
-};
+use super::geometry::{log_sum_exp, sample_gaussian3, wrap_angle, Pose};
 use super::map::{Landmark, LandmarkMap};
 use super::measurement::{Observation, Prediction, RangeBearing};
 use super::motion::MotionModel;
@@ -53,7 +51,7 @@ struct Scored {
     log_lik: f64,
     pred: Prediction,
     v: Vector2<f64>,
-    s: Matrix2<f64>,
+    s_inv: Matrix2<f64>,
 }
 
 /// The outcome of matching one observation within one particle.
@@ -303,15 +301,20 @@ impl<M: MotionModel> FastSlam<M> {
             let s = pred.h_s * pose_cov * pred.h_s.transpose()
                 + pred.h_m * lm.cov * pred.h_m.transpose()
                 + r;
-            let d2 = mahalanobis2(&v, &s)?;
-            let log_lik = gaussian_log_pdf2(&v, &s)?;
+            let det = s.determinant();
+            if det.is_nan() || det <= 0.0 || !det.is_finite() {
+                return None;
+            }
+            let s_inv = s.try_inverse()?;
+            let d2 = (v.transpose() * s_inv * v)[(0, 0)];
+            let log_lik = -0.5 * d2 - std::f64::consts::TAU.ln() - 0.5 * det.ln();
             Some(Scored {
                 id,
                 d2,
                 log_lik,
                 pred,
                 v,
-                s,
+                s_inv,
             })
         };
         match self.config.association {
@@ -386,12 +389,9 @@ impl<M: MotionModel> FastSlam<M> {
             };
             let v = RangeBearing::innovation(&o.z, &pred.z);
             let q = pred.h_m * lm.cov * pred.h_m.transpose() + r;
-            let Some(q_inv) = q.try_inverse() else { return };
-            let k = lm.cov * pred.h_m.transpose() * q_inv;
-            lm.mean += k * v;
-            lm.cov = symmetric(&((Matrix2::identity() - k * pred.h_m) * lm.cov));
-            lm.count = lm.count.saturating_add(1);
-            lm.observed = lm.observed.saturating_add(1);
+            if let Some(q_inv) = q.try_inverse() {
+                ekf_apply(lm, &pred.h_m, &v, &q_inv);
+            }
         });
     }
 
@@ -408,7 +408,10 @@ impl<M: MotionModel> FastSlam<M> {
         for o in obs {
             match self.associate(&p.map, &p.pose, &zero, o) {
                 Match::Existing(c) => {
-                    self.ekf_update(&mut p.map, c.id, &p.pose, o);
+                    // FastSLAM 1.0: the pose is fixed, so the association's prediction and
+                    // inverse innovation covariance are the EKF's.
+                    p.map
+                        .update(c.id, |lm| ekf_apply(lm, &c.pred.h_m, &c.v, &c.s_inv));
                     p.log_weight += c.log_lik;
                     seen.push(c.id);
                 }
@@ -438,10 +441,7 @@ impl<M: MotionModel> FastSlam<M> {
             match self.associate(&p.map, &mean, &cov, o) {
                 Match::Existing(c) => {
                     p.log_weight += c.log_lik;
-                    let Some(s_inv) = c.s.try_inverse() else {
-                        continue;
-                    };
-                    let k = cov * c.pred.h_s.transpose() * s_inv;
+                    let k = cov * c.pred.h_s.transpose() * c.s_inv;
                     mean += k * c.v;
                     mean.z = wrap_angle(mean.z);
                     cov = symmetric3(&((Matrix3::identity() - k * c.pred.h_s) * cov));
@@ -497,6 +497,16 @@ impl<M: MotionModel> FastSlam<M> {
             }
         }
     }
+}
+
+/// The EKF update of one landmark given the measurement Jacobian, innovation and inverse
+/// innovation covariance.
+fn ekf_apply(lm: &mut Landmark, h_m: &Matrix2<f64>, v: &Vector2<f64>, q_inv: &Matrix2<f64>) {
+    let k = lm.cov * h_m.transpose() * q_inv;
+    lm.mean += k * v;
+    lm.cov = symmetric(&((Matrix2::identity() - k * h_m) * lm.cov));
+    lm.count = lm.count.saturating_add(1);
+    lm.observed = lm.observed.saturating_add(1);
 }
 
 fn symmetric(m: &Matrix2<f64>) -> Matrix2<f64> {

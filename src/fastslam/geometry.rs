@@ -42,12 +42,6 @@ pub fn gaussian_log_pdf2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
     Some(-0.5 * d2 - (std::f64::consts::TAU).ln() - 0.5 * det.ln())
 }
 
-/// Squared Mahalanobis distance `vᵀ S⁻¹ v`; `None` if `s` is singular.
-pub fn mahalanobis2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
-    let inv = s.try_inverse()?;
-    Some((v.transpose() * inv * v)[(0, 0)])
-}
-
 /// A draw from `N(mean, cov)` in 3-D. A covariance that is only positive semi-definite (e.g. zero
 /// heading noise) is handled by a tiny diagonal jitter; a non-finite one yields the mean.
 pub fn sample_gaussian3<R: Rng + ?Sized>(mean: &Pose, cov: &Matrix3<f64>, rng: &mut R) -> Pose {

@@ -1,0 +1,73 @@
+//! The experiment subcommands print one JSON object with the keys scripts rely on.
+
+use assert_cmd::Command;
+
+#[test]
+fn json_outputs_carry_the_contract_keys() {
+    let out_dir = std::env::temp_dir().join(format!("khepera-fastslam-cli-{}", std::process::id()));
+    let out = out_dir.to_string_lossy().to_string();
+    let sim_keys: &[&str] = &["pose_rmse_m", "landmark_rmse_m", "nees_mean", "wall_time_s"];
+    let cases: [(&[&str], &[&str]); 3] = [
+        (
+            &["synthetic", "--runs", "2", "--seed", "3"],
+            &[
+                "position_mse_filtered",
+                "position_mse_dead_reckoning",
+                "orientation_mse_filtered",
+                "orientation_mse_dead_reckoning",
+                "landmarks_found",
+            ],
+        ),
+        (
+            &["dataset", "python-robotics", "--particles", "10"],
+            sim_keys,
+        ),
+        (
+            &[
+                "dataset",
+                "bailey",
+                "--particles",
+                "5",
+                "--association",
+                "ml",
+            ],
+            sim_keys,
+        ),
+    ];
+    for (args, keys) in cases {
+        let assert = Command::cargo_bin("khepera")
+            .unwrap()
+            .args(args)
+            .args(["--json", "--out", &out])
+            .assert()
+            .success();
+        let stdout = String::from_utf8(assert.get_output().stdout.clone()).unwrap();
+        let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+        for k in keys {
+            assert!(
+                v.get(k).is_some_and(|x| x.is_number()),
+                "{args:?}: key {k} missing or not a number in {stdout}"
+            );
+        }
+    }
+    assert!(out_dir.join("paths.svg").exists());
+    std::fs::remove_dir_all(out_dir).ok();
+}
+
+#[test]
+fn bad_arguments_fail_with_one_message() {
+    let cases: [&[&str]; 3] = [
+        &["synthetic", "--runs", "0"],
+        &["dataset", "bailey", "--data", "/nonexistent/dir"],
+        &["dataset", "python-robotics", "--resample", "sometimes"],
+    ];
+    for args in cases {
+        let assert = Command::cargo_bin("khepera")
+            .unwrap()
+            .args(args)
+            .assert()
+            .failure();
+        let stderr = String::from_utf8(assert.get_output().stderr.clone()).unwrap();
+        assert!(stderr.contains("error"), "{args:?}: {stderr}");
+    }
+}

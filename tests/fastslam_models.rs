@@ -1,0 +1,160 @@
+//! Motion models: `jacobian_pose` against finite differences of `predict`, and
+//! `process_noise` against the sample covariance of `sample` (seeded, so deterministic).
+
+use khepera::fastslam::{
+    pose_error, Ackermann, Bicycle, DiffDrive, MotionModel, Pose, PoseIncrement, SteerControl,
+    Unicycle, VelocityControl, WheelTravel,
+};
+use nalgebra::{Matrix3, Vector3};
+use rand::{rngs::StdRng, SeedableRng};
+
+fn check<M: MotionModel>(name: &str, model: &M, pose: Pose, u: &M::Control) {
+    let j = model.jacobian_pose(&pose, u);
+    let e = 1e-6;
+    for i in 0..3 {
+        let mut d = Vector3::zeros();
+        d[i] = e;
+        let num = pose_error(
+            &model.predict(&(pose + d), u),
+            &model.predict(&(pose - d), u),
+        ) / (2.0 * e);
+        assert!(
+            (num - j.column(i)).norm() < 1e-5,
+            "{name}: ∂h/∂s column {i}: {num:?} vs {:?}",
+            j.column(i)
+        );
+    }
+    let q = model.process_noise(&pose, u);
+    let mean = model.predict(&pose, u);
+    let mut rng = StdRng::seed_from_u64(42);
+    let n = 20_000;
+    let mut cov = Matrix3::zeros();
+    for _ in 0..n {
+        let err = pose_error(&model.sample(&pose, u, &mut rng), &mean);
+        cov += err * err.transpose();
+    }
+    cov /= n as f64;
+    let scale = q.norm().max(1e-12);
+    assert!(
+        (cov - q).norm() / scale < 0.08,
+        "{name}: sample covariance {cov:?} vs process noise {q:?}"
+    );
+}
+
+#[test]
+fn motion_models_are_consistent() {
+    let pose = Pose::new(1.0, -2.0, 0.7);
+    check(
+        "diff drive",
+        &DiffDrive {
+            wheel_base: 53.0,
+            noise_per_mm: 0.05,
+            noise_floor_mm: 0.2,
+        },
+        pose,
+        &WheelTravel {
+            left: 9.0,
+            right: 11.0,
+        },
+    );
+    check(
+        "diff drive turning",
+        &DiffDrive {
+            wheel_base: 53.0,
+            noise_per_mm: 0.05,
+            noise_floor_mm: 0.2,
+        },
+        pose,
+        &WheelTravel {
+            left: -4.0,
+            right: 4.0,
+        },
+    );
+    check(
+        "pose increment",
+        &PoseIncrement {
+            std: Vector3::new(0.05, 0.05, 0.01),
+        },
+        pose,
+        &Vector3::new(1.0, 2.0, 0.3),
+    );
+    check(
+        "unicycle",
+        &Unicycle {
+            sigma_v: 0.5,
+            sigma_omega: 0.1,
+        },
+        pose,
+        &VelocityControl {
+            v: 1.0,
+            omega: 0.1,
+            dt: 0.1,
+        },
+    );
+    check(
+        "bicycle",
+        &Bicycle {
+            wheel_base: 4.0,
+            sigma_v: 0.3,
+            sigma_steer: 0.05,
+        },
+        pose,
+        &SteerControl {
+            v: 3.0,
+            steer: 0.2,
+            dt: 0.025,
+        },
+    );
+    check(
+        "ackermann",
+        &Ackermann::victoria_park(0.3, 0.05),
+        pose,
+        &SteerControl {
+            v: 3.0,
+            steer: 0.1,
+            dt: 0.025,
+        },
+    );
+}
+
+#[test]
+fn diff_drive_kinematics_table() {
+    let m = DiffDrive {
+        wheel_base: 53.0,
+        noise_per_mm: 0.0,
+        noise_floor_mm: 0.0,
+    };
+    // (left, right, expected pose from the origin facing +x)
+    let quarter = 53.0 * std::f64::consts::FRAC_PI_4;
+    let cases = [
+        (10.0, 10.0, Pose::new(10.0, 0.0, 0.0)),
+        (
+            -quarter,
+            quarter,
+            Pose::new(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+        ),
+        (
+            quarter,
+            -quarter,
+            Pose::new(0.0, 0.0, -std::f64::consts::FRAC_PI_2),
+        ),
+    ];
+    for (l, r, want) in cases {
+        let got = m.predict(&Pose::zeros(), &WheelTravel { left: l, right: r });
+        assert!(pose_error(&got, &want).norm() < 1e-9, "({l}, {r}): {got:?}");
+    }
+}
+
+#[test]
+fn ackermann_straight_line_moves_the_laser_forward() {
+    let m = Ackermann::victoria_park(0.0, 0.0);
+    let p = m.predict(
+        &Pose::zeros(),
+        &SteerControl {
+            v: 2.0,
+            steer: 0.0,
+            dt: 0.5,
+        },
+    );
+    assert!(pose_error(&p, &Pose::new(1.0, 0.0, 0.0)).norm() < 1e-12);
+}
