@@ -229,3 +229,104 @@ fn pipelining_matches_replies_in_order() {
         Some(&khepera::protocol::Response::Position { left: 5, right: 6 })
     );
 }
+
+/// `pipeline_once` judges each line against the next unanswered command.
+#[test]
+fn pipelined_replies_are_matched_in_order_or_reported() {
+    type Want = [Result<(), ErrorKind>; 3];
+    let cases: &[(&str, &[u8], Want)] = &[
+        (
+            "all answered",
+            b"b,1,2\r\nh,5,6\r\nk,1,1,0,1,1,0\r\n",
+            [Ok(()), Ok(()), Ok(())],
+        ),
+        (
+            "the middle reply lost",
+            b"b,1,2\r\nk,1,1,0,1,1,0\r\n",
+            [Ok(()), Err(ErrorKind::BadReply), Ok(())],
+        ),
+        (
+            "the middle reply garbled",
+            b"b,1,2\r\nh,\xff\r\nk,1,1,0,1,1,0\r\n",
+            [Ok(()), Err(ErrorKind::BadReply), Ok(())],
+        ),
+        (
+            "a stale reply first",
+            b"d\r\nb,1,2\r\nh,5,6\r\nk,1,1,0,1,1,0\r\n",
+            [Ok(()), Ok(()), Ok(())],
+        ),
+        (
+            "the last one missing",
+            b"b,1,2\r\nh,5,6\r\n",
+            [Ok(()), Ok(()), Err(ErrorKind::Timeout)],
+        ),
+        (
+            "a restart midway",
+            b"b,1,2\r\nROM of minirobot KII\r\n",
+            [Ok(()), Err(ErrorKind::Restarted), Err(ErrorKind::Restarted)],
+        ),
+        (
+            "an error reply",
+            b"b,1,2\r\nz,Protocol error\r\nk,1,1,0,1,1,0\r\n",
+            [Ok(()), Err(ErrorKind::Protocol), Ok(())],
+        ),
+    ];
+    for (name, replies, want) in cases {
+        // The script answers the whole burst on the last line.
+        let script = ScriptTransport::new()
+            .on("B", Reaction::Silence)
+            .on("H", Reaction::Silence)
+            .on("K", Reaction::Reply(replies.to_vec()));
+        let mut c = client(script);
+        let got: Vec<Result<(), ErrorKind>> = c
+            .pipeline_once(&[
+                Command::ReadVersion,
+                Command::ReadPosition,
+                Command::ReadMotionStatus,
+            ])
+            .into_iter()
+            .map(|r| r.map(|_| ()).map_err(|e| e.kind()))
+            .collect();
+        assert_eq!(got, want.to_vec(), "{name}");
+    }
+}
+
+type Outcome = (
+    Result<khepera::client::Wheels, ErrorKind>,
+    Result<[u16; 8], ErrorKind>,
+    Result<(), ErrorKind>,
+);
+
+fn session<T: khepera::client::Transport>(c: &mut Client<T>) -> Outcome {
+    (
+        c.read_position().map_err(|e| e.kind()),
+        c.read_proximity().map_err(|e| e.kind()),
+        c.stop().map_err(|e| e.kind()),
+    )
+}
+
+/// A session recorded through `LoggingTransport` replays to the same results, offline.
+#[test]
+fn a_recorded_session_replays_to_the_same_results() {
+    use khepera::client::{LoggingTransport, ReplayTransport};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("session.log");
+    let script = ScriptTransport::new()
+        .with_input(b"ROM of minirobot KII\r\nSerial Communication Protocol\r\n")
+        .on("H", Reaction::Reply(b"h,1\xff\r\n".to_vec()))
+        .reply("H", "h,4,5")
+        .reply("N", "n,1,2,3,4,5,6,7,8")
+        .reply("D,0,0", "d");
+    let logged = LoggingTransport::create(script, &path).expect("log");
+    let mut live = Client::new(logged, ClientConfig::default()).expect("live");
+    let recorded = session(&mut live);
+    drop(live);
+    let replay = ReplayTransport::open(&path).expect("replay");
+    let mut offline = Client::new(replay, ClientConfig::default()).expect("offline");
+    assert_eq!(session(&mut offline), recorded);
+    assert!(recorded.0.is_ok() && recorded.1.is_ok() && recorded.2.is_ok());
+    // A run that diverges from the recording is an I/O error, not a silent pass.
+    let replay = ReplayTransport::open(&path).expect("replay");
+    let mut diverged = Client::new(replay, ClientConfig::default()).expect("diverged");
+    assert_eq!(diverged.read_speed().unwrap_err().kind(), ErrorKind::Io);
+}

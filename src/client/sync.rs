@@ -346,13 +346,14 @@ impl<T: Transport> Client<T> {
     }
 
     /// Sends all `commands` back to back, then reads their replies in order (spec 2.3: the
-    /// firmware answers pipelined commands strictly in order). Replies are matched to commands by
-    /// position and letter; no retry. See [`Client::pipeline`] for the retrying form.
+    /// firmware answers pipelined commands strictly in order). Each line is judged against the
+    /// next unanswered command; a well-formed reply to a later command means the ones before it
+    /// lost theirs. No retry; see [`Client::pipeline`] for the retrying form.
     pub fn pipeline_once(&mut self, commands: &[Command]) -> Vec<Result<Response>> {
         let mut results: Vec<Option<Result<Response>>> =
             (0..commands.len()).map(|_| None).collect();
         let mut bytes = Vec::new();
-        let mut lines = Vec::new();
+        let mut sent: Vec<(usize, String)> = Vec::new();
         for (i, c) in commands.iter().enumerate() {
             match self.engine.encode(c) {
                 Ok(_) if c.kind().is_none() => {
@@ -363,28 +364,22 @@ impl<T: Transport> Client<T> {
                 }
                 Ok((line, b)) => {
                     bytes.extend_from_slice(&b);
-                    lines.push((i, line));
+                    sent.push((i, line));
                 }
                 Err(e) => results[i] = Some(Err(e)),
             }
         }
-        if let Err(source) = self.drain().and_then(|()| self.transport.send(&bytes)) {
-            for (i, line) in &lines {
-                results[*i] = Some(Err(ClientError::Io {
-                    command: line.clone(),
-                    source: io::Error::new(source.kind(), source.to_string()),
-                }));
-            }
-            return results.into_iter().flatten().collect();
-        }
+        let mut failure = self
+            .drain()
+            .and_then(|()| self.transport.send(&bytes))
+            .err();
         let mut next = 0;
         let mut deadline = Instant::now()
-            + lines
+            + sent
                 .iter()
                 .map(|(i, _)| self.engine.config.timeout_for(&commands[*i]))
                 .sum::<Duration>();
-        let mut io_error = None;
-        'read: while next < lines.len() {
+        while failure.is_none() && next < sent.len() {
             let now = Instant::now();
             if now >= deadline {
                 break;
@@ -393,82 +388,63 @@ impl<T: Transport> Client<T> {
                 Ok(0) => break,
                 Ok(n) => n,
                 Err(e) => {
-                    io_error = Some(e);
+                    failure = Some(e);
                     break;
                 }
             };
             self.engine.silent = 0;
             self.engine.decoder.push(&self.buf[..n]);
-            while let Some(raw) = self.engine.decoder.next_line() {
-                let (slot, line) = &lines[next];
-                let command = &commands[*slot];
-                let outcome = match classify(raw, command) {
-                    Line::Answer(r) => Ok(r),
-                    Line::NotFound => Err(ClientError::CommandNotFound {
-                        command: line.clone(),
-                    }),
-                    Line::Error(message) => Err(ClientError::Protocol {
-                        command: line.clone(),
-                        message,
-                    }),
-                    Line::Garbled { text, problem } => Err(ClientError::BadReply {
-                        command: line.clone(),
-                        reply: text,
-                        problem,
-                        attempts: 1,
-                    }),
-                    Line::Banner(text) => {
+            while next < sent.len() {
+                let Some(raw) = self.engine.decoder.next_line() else {
+                    break;
+                };
+                let (slot, line) = &sent[next];
+                match classify(raw, &commands[*slot]) {
+                    Line::Banner(banner) => {
                         self.engine.restarts += 1;
-                        for (slot, line) in &lines[next..] {
+                        for (slot, line) in &sent[next..] {
                             results[*slot] = Some(Err(ClientError::Restarted {
                                 command: line.clone(),
-                                banner: text.clone(),
+                                banner: banner.clone(),
                             }));
                         }
-                        next = lines.len();
-                        break 'read;
+                        next = sent.len();
                     }
                     Line::Stale(text) => {
-                        let later = lines[next + 1..].iter().position(|(s, _)| {
-                            Response::parse(&text).is_ok_and(|r| r.answers(&commands[*s]))
+                        let later = (next + 1..sent.len()).find_map(|k| {
+                            match classify(Ok(text.clone()), &commands[sent[k].0]) {
+                                Line::Answer(r) => Some((k, r)),
+                                _ => None,
+                            }
                         });
-                        let Some(offset) = later else { continue };
-                        for (slot, line) in &lines[next..next + 1 + offset] {
-                            results[*slot] = Some(Err(ClientError::BadReply {
-                                command: line.clone(),
-                                reply: "<nothing>".into(),
-                                problem: "a later command's reply came first".into(),
-                                attempts: 1,
-                            }));
+                        // Otherwise a stale reply from before the pipeline: skipped.
+                        if let Some((k, response)) = later {
+                            for (slot, line) in &sent[next..k] {
+                                results[*slot] = Some(Err(ClientError::BadReply {
+                                    command: line.clone(),
+                                    reply: "<nothing>".into(),
+                                    problem: "a later command's reply came first".into(),
+                                    attempts: 1,
+                                }));
+                            }
+                            results[sent[k].0] = Some(Ok(response));
+                            next = k + 1;
                         }
-                        next += 1 + offset;
-                        let (slot, _) = &lines[next];
-                        Response::parse(&text)
-                            .map_err(|e| ClientError::BadReply {
-                                command: String::new(),
-                                reply: text.clone(),
-                                problem: e.to_string(),
-                                attempts: 1,
-                            })
-                            .map(|r| results[*slot] = Some(Ok(r)))
-                            .ok();
-                        next += 1;
-                        if next == lines.len() {
-                            break 'read;
-                        }
-                        continue;
                     }
-                };
-                results[*slot] = Some(outcome);
-                next += 1;
-                deadline = Instant::now() + self.engine.config.timeout_for(command);
-                if next == lines.len() {
-                    break 'read;
+                    other => {
+                        results[*slot] = Some(line_result(other, line));
+                        next += 1;
+                    }
                 }
+                deadline = Instant::now()
+                    + sent
+                        .get(next)
+                        .map(|(i, _)| self.engine.config.timeout_for(&commands[*i]))
+                        .unwrap_or_default();
             }
         }
-        for (slot, line) in &lines[next.min(lines.len())..] {
-            results[*slot] = Some(Err(match &io_error {
+        for (slot, line) in &sent[next..] {
+            results[*slot] = Some(Err(match &failure {
                 Some(e) => ClientError::Io {
                     command: line.clone(),
                     source: io::Error::new(e.kind(), e.to_string()),
@@ -480,7 +456,9 @@ impl<T: Transport> Client<T> {
                 },
             }));
         }
-        let _ = self.drain();
+        if failure.is_none() {
+            let _ = self.drain();
+        }
         results
             .into_iter()
             .map(|r| {
@@ -535,5 +513,32 @@ impl<T: Transport> Client<T> {
             }
             std::thread::sleep(poll);
         }
+    }
+}
+
+/// The result a classified line gives the command `line` (banners and stale lines are handled by
+/// the caller).
+fn line_result(judged: Line, line: &str) -> Result<Response> {
+    match judged {
+        Line::Answer(r) => Ok(r),
+        Line::NotFound => Err(ClientError::CommandNotFound {
+            command: line.to_string(),
+        }),
+        Line::Error(message) => Err(ClientError::Protocol {
+            command: line.to_string(),
+            message,
+        }),
+        Line::Garbled { text, problem } => Err(ClientError::BadReply {
+            command: line.to_string(),
+            reply: text,
+            problem,
+            attempts: 1,
+        }),
+        Line::Banner(text) | Line::Stale(text) => Err(ClientError::BadReply {
+            command: line.to_string(),
+            reply: text,
+            problem: "not an answer to this command".into(),
+            attempts: 1,
+        }),
     }
 }
