@@ -232,3 +232,49 @@ fn bad_plans_and_flags_give_clear_errors() {
         !out.status.success() && String::from_utf8_lossy(&out.stderr).contains("/nonexistent/tty")
     );
 }
+
+#[test]
+fn a_recorded_session_replays_to_the_same_map() {
+    let emu = Emulator::start(Options {
+        world: "fig11".into(),
+        seed: 2,
+        ..Options::default()
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("session.log");
+    let slam = |port: String, out: &str| {
+        let out = dir.path().join(out);
+        let o = Command::new(khepera_binary())
+            .args([
+                "slam",
+                "--port",
+                &port,
+                "--seed",
+                "7",
+                "--sensor-model",
+                "weighted",
+                "--out",
+            ])
+            .arg(&out)
+            .args(if port.starts_with("replay:") {
+                vec![]
+            } else {
+                vec!["--log".to_string(), log.display().to_string()]
+            })
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{port}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out
+    };
+    let live = slam(emu.link.display().to_string(), "live");
+    let replayed = slam(format!("replay:{}", log.display()), "replayed");
+    for file in ["trajectory.csv", "map.json", "particles.csv"] {
+        let a = std::fs::read(live.join(file)).unwrap();
+        let b = std::fs::read(replayed.join(file)).unwrap();
+        assert!(a == b, "{file} differs between the live run and its replay");
+    }
+}
