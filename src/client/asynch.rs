@@ -125,7 +125,7 @@ impl<T: AsyncRead + AsyncWrite + Unpin> AsyncClient<T> {
             });
         }
         let mut exchange = Exchange::new(&self.engine, command)?;
-        let mut step = exchange.start();
+        let mut step = exchange.start(&mut self.engine);
         loop {
             step = match step {
                 Step::Send(bytes) => match self.send(&bytes).await {

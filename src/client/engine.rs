@@ -169,6 +169,8 @@ pub(crate) struct Engine {
     pub(crate) restarts: u32,
     /// A banner line seen while draining, not yet reported.
     pub(crate) banner: Option<String>,
+    /// An attempt timed out: a late reply may still arrive, so the next exchange drains first.
+    pub(crate) dirty: bool,
 }
 
 impl Engine {
@@ -179,6 +181,7 @@ impl Engine {
             silent: 0,
             restarts: 0,
             banner: None,
+            dirty: false,
         }
     }
 
@@ -276,8 +279,13 @@ impl Exchange {
         &self.line
     }
 
-    /// The first step.
-    pub(crate) fn start(&mut self) -> Step {
+    /// The first step: a drain when an earlier attempt timed out (its late reply must not be
+    /// taken for this command's), else the send.
+    pub(crate) fn start(&mut self, engine: &mut Engine) -> Step {
+        if std::mem::take(&mut engine.dirty) {
+            self.after_drain = AfterDrain::Resend;
+            return Step::Drain;
+        }
         Step::Send(self.bytes.clone())
     }
 
@@ -348,6 +356,7 @@ impl Exchange {
 
     /// The deadline passed without a complete answer.
     pub(crate) fn timed_out(&mut self, engine: &mut Engine) -> Step {
+        engine.dirty = true;
         if !self.got_bytes {
             engine.silent = engine.silent.saturating_add(1);
         }

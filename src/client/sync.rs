@@ -135,7 +135,7 @@ impl<T: Transport> Client<T> {
             });
         }
         let mut exchange = Exchange::new(&self.engine, command)?;
-        let mut step = exchange.start();
+        let mut step = exchange.start(&mut self.engine);
         loop {
             step = match step {
                 Step::Send(bytes) => match self.transport.send(&bytes) {
