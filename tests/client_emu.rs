@@ -210,3 +210,41 @@ fn reconnect_reopens_the_link_after_the_robot_comes_back() {
     drop(second.join().expect("second emulator"));
     drop(first);
 }
+
+#[test]
+fn every_serial_protocol_baud_rate_opens() {
+    for baud in khepera::protocol::command::BAUD_RATES {
+        let emu = Emulator::start(Options {
+            extra: vec!["--baud".into(), baud.to_string()],
+            ..Options::default()
+        });
+        let mut robot =
+            open_serial(&emu.link, baud, fast()).unwrap_or_else(|e| panic!("{baud}: {e}"));
+        assert_eq!(robot.config().baud, baud);
+        robot.version().unwrap_or_else(|e| panic!("{baud}: {e}"));
+    }
+}
+
+#[tokio::test(flavor = "current_thread")]
+async fn the_async_client_drives_the_emulator_with_tokio_serial() {
+    let emu = Emulator::start(Options::default());
+    let mut robot = khepera::client::open_serial_async(&emu.link, 9600, fast())
+        .await
+        .expect("open async");
+    robot.set_position_counters(0, 0).await.expect("G");
+    robot.move_to(500, 500).await.expect("C");
+    let k = robot
+        .wait_on_target(Duration::from_secs(20), Duration::from_millis(10))
+        .await
+        .expect("on target");
+    assert!(k.on_target());
+    let h = robot.read_position().await.expect("H");
+    assert!((h.left - 500).abs() <= 10, "{h:?}");
+    assert!(robot
+        .read_proximity()
+        .await
+        .expect("N")
+        .iter()
+        .all(|v| *v <= 1023));
+    robot.stop().await.expect("stop");
+}

@@ -439,3 +439,86 @@ impl Exchange {
         }))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn banner_lines_are_recognised() {
+        let cases = [
+            (
+                "ROM of minirobot KII, Edoardo Franzi, September 1, 2001 Rev. 6.01 beta",
+                true,
+            ),
+            ("Serial Communication Protocol", true),
+            (
+                " khepera-emu: Khepera II firmware emulation (uKOS-style banner)",
+                true,
+            ),
+            ("h,12,3", false),
+            ("Command not found", false),
+            ("z,Protocol error", false),
+        ];
+        for (line, want) in cases {
+            assert_eq!(is_banner(line), want, "{line}");
+        }
+    }
+
+    #[test]
+    fn lines_are_classified_against_their_command() {
+        let h = Command::ReadPosition;
+        let cases: Vec<(Result<String, LineError>, &str)> = vec![
+            (Ok("h,1,2".into()), "answer"),
+            (Ok("d".into()), "stale"),
+            (Ok("h,1".into()), "garbled"),
+            (Ok("Command not found".into()), "not found"),
+            (Ok("z,Protocol error".into()), "error"),
+            (Ok("ROM of minirobot KII".into()), "banner"),
+            (
+                Err(LineError::NotAscii {
+                    byte: 0xff,
+                    offset: 2,
+                }),
+                "garbled",
+            ),
+        ];
+        for (line, want) in cases {
+            let got = match classify(line.clone(), &h) {
+                Line::Answer(_) => "answer",
+                Line::Stale(_) => "stale",
+                Line::Garbled { .. } => "garbled",
+                Line::NotFound => "not found",
+                Line::Error(_) => "error",
+                Line::Banner(_) => "banner",
+            };
+            assert_eq!(got, want, "{line:?}");
+        }
+    }
+
+    #[test]
+    fn timeouts_grow_with_the_wire_time_and_can_be_overridden() {
+        let slow = ClientConfig::default();
+        let fast = ClientConfig {
+            baud: 115_200,
+            ..ClientConfig::default()
+        };
+        let n = Command::ReadProximity;
+        assert!(slow.timeout_for(&n) > fast.timeout_for(&n));
+        assert!(fast.timeout_for(&n) >= fast.base_timeout);
+        let turret = Command::Turret {
+            id: 1,
+            order: "B".into(),
+        };
+        assert!(slow.timeout_for(&turret) > slow.timeout_for(&n));
+        let mut custom = ClientConfig::default();
+        custom
+            .timeouts
+            .insert(CommandKind::ReadProximity, Duration::from_secs(2));
+        assert_eq!(custom.timeout_for(&n), Duration::from_secs(2));
+        assert_eq!(
+            custom.timeout_for(&Command::Tool(khepera_protocol::Tool::List)),
+            custom.tool_timeout
+        );
+    }
+}

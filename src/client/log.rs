@@ -5,6 +5,7 @@
 //!
 //! ```text
 //! # khepera session log v1
+//! # started at 1765756800.000000 s since the Unix epoch
 //! 0.000123 tx 480a "H\n"
 //! 0.004567 rx 682c31322c2d330d0a "h,12,-3\r\n"
 //! ```
@@ -96,7 +97,15 @@ impl<T: Transport> LoggingTransport<T> {
     /// Wraps `inner`, creating (truncating) the log file at `path`.
     pub fn create(inner: T, path: impl AsRef<Path>) -> io::Result<LoggingTransport<T>> {
         let mut out = BufWriter::new(File::create(path)?);
+        let since_epoch = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
         writeln!(out, "{LOG_HEADER}")?;
+        writeln!(
+            out,
+            "# started at {:.6} s since the Unix epoch",
+            since_epoch.as_secs_f64()
+        )?;
         out.flush()?;
         Ok(LoggingTransport {
             inner,
@@ -247,5 +256,35 @@ impl Transport for ReplayTransport {
 
     fn set_baud_rate(&mut self, _baud: u32) -> io::Result<()> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn event_lines_parse_or_are_rejected() {
+        let cases: &[(&str, Option<Option<(Direction, &[u8])>>)] = &[
+            ("0.5 tx 480a \"H\\n\"", Some(Some((Direction::Tx, b"H\n")))),
+            ("1.25 rx 640d0a", Some(Some((Direction::Rx, b"d\r\n")))),
+            ("# a comment", None),
+            ("", None),
+            ("x tx 48", Some(None)),
+            ("0.1 up 48", Some(None)),
+            ("0.1 tx 4", Some(None)),
+            ("0.1 tx zz", Some(None)),
+        ];
+        for (line, want) in cases {
+            let got = parse_event(line).map(|r| r.ok().map(|e| (e.direction, e.bytes)));
+            let want = want.map(|w| w.map(|(d, b)| (d, b.to_vec())));
+            assert_eq!(got, want, "{line:?}");
+        }
+    }
+
+    #[test]
+    fn hex_round_trips() {
+        let bytes: Vec<u8> = (0..=255).collect();
+        assert_eq!(unhex(&hex(&bytes)), Some(bytes));
     }
 }
