@@ -29,6 +29,22 @@ pub struct Cli {
 pub enum Command {
     /// Build the report's proximity look-up table (21 mm square on a 10 mm grid) as JSON.
     Calibrate(CalibrateArgs),
+    /// Measure command round trips over a pty (pacing off) and IR evaluation rates.
+    Bench(BenchArgs),
+}
+
+/// `bench` options.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Round trips measured per command.
+    #[arg(long, default_value_t = 2000)]
+    pub count: usize,
+    /// World of the measurements.
+    #[arg(long, default_value = "fig15")]
+    pub world: String,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `calibrate` options.
@@ -148,6 +164,7 @@ fn parse_pair(text: &str) -> Result<[f64; 2], Failure> {
 pub fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Some(Command::Calibrate(args)) => calibrate(&args),
+        Some(Command::Bench(args)) => bench(&args),
         None => serve(cli.run),
     }
 }
@@ -166,6 +183,63 @@ fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
         table.cells.len(),
         args.out.display()
     );
+    Ok(())
+}
+
+fn bench(args: &BenchArgs) -> Result<(), Failure> {
+    use khepera_emulator::bench;
+    let world = World::load(&args.world)?;
+    let pose = world.start();
+    let budget = std::time::Duration::from_millis(500);
+    let rates: Vec<(usize, f64)> = [1, 7]
+        .into_iter()
+        .map(|rays| {
+            (
+                rays,
+                bench::ir_evaluations_per_second(&world, pose, rays, budget),
+            )
+        })
+        .collect();
+    let trips = bench::pty_round_trips(world, &["B", "H", "N"], args.count.clamp(10, 1_000_000))?;
+    if args.json {
+        let json = serde_json::json!({
+            "round_trips": trips,
+            "ir_evaluations_per_second": rates.iter().map(|(r, v)| serde_json::json!({"rays": r, "per_second": v})).collect::<Vec<_>>(),
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json).unwrap_or_default()
+        );
+        return Ok(());
+    }
+    println!(
+        "command round trips over a pty, pacing off, link clock ({} each):",
+        args.count
+    );
+    println!(
+        "{:>8} {:>10} {:>10} {:>10} {:>12} {:>8}",
+        "command", "p50 µs", "p99 µs", "mean µs", "commands/s", "vs B"
+    );
+    let base = trips.first().map_or(1.0, |t| t.mean_us);
+    for t in &trips {
+        println!(
+            "{:>8} {:>10.1} {:>10.1} {:>10.1} {:>12.0} {:>8.2}",
+            t.command,
+            t.p50_us,
+            t.p99_us,
+            t.mean_us,
+            t.per_second,
+            t.mean_us / base
+        );
+    }
+    println!("IR proximity evaluations (one sensor, noise-free):");
+    let base = rates.first().map_or(1.0, |r| r.1);
+    for (rays, rate) in &rates {
+        println!(
+            "{rays:>3} ray(s): {rate:>12.0} /s  ({:.2} × the 1-ray rate)",
+            rate / base
+        );
+    }
     Ok(())
 }
 

@@ -20,6 +20,7 @@
 //! assert_eq!(fw.handle_line("H"), b"h,1000,1000\r\n");
 //! ```
 
+pub mod bench;
 pub mod calibrate;
 pub mod clock;
 pub mod error;

@@ -9,4 +9,4 @@ pub mod tcp;
 
 pub use pty::{Pty, SymLink};
 pub use serve::{serve, ServeOptions};
-pub use signals::{install_stop_handlers, stop_requested};
+pub use signals::{install_stop_handlers, request_stop, stop_requested};

@@ -24,3 +24,8 @@ pub fn install_stop_handlers() -> crate::Result<()> {
 pub fn stop_requested() -> bool {
     STOP.load(Ordering::SeqCst)
 }
+
+/// Asks every serve loop of this process to stop, as a signal would.
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}

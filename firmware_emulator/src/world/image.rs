@@ -93,3 +93,38 @@ fn free_start(width: usize, height: usize, cells: &[u8]) -> Pose {
     }
     centre
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("khepera-emu-image-{}-{name}", std::process::id()))
+    }
+
+    #[test]
+    fn black_is_floor_and_other_greys_are_walls_in_every_format() {
+        let (w, h) = (200u32, 150u32);
+        let mut img = ::image::GrayImage::new(w, h);
+        for x in 10..20 {
+            for y in 0..5 {
+                img.put_pixel(x, y, ::image::Luma([100]));
+            }
+        }
+        img.put_pixel(199, 149, ::image::Luma([1]));
+        for ext in ["png", "tif", "pgm"] {
+            let path = temp(&format!("world.{ext}"));
+            img.save(&path).unwrap();
+            let world = World::load(path.to_str().unwrap()).unwrap();
+            let _ = std::fs::remove_file(&path);
+            assert_eq!((world.width_mm(), world.height_mm()), (200, 150), "{ext}");
+            // Pixel (x, y) from the top-left is row y + 1, column x + 1.
+            let cases = [(10.5, 149.5, 100), (19.5, 145.5, 100), (20.5, 149.5, 0), (199.5, 0.5, 1)];
+            for (x, y, want) in cases {
+                assert_eq!(world.colour_at(x, y), want, "{ext} ({x}, {y})");
+            }
+            let s = world.start();
+            assert!(world.disc_is_free(s.x, s.y, 35.0), "{ext}");
+        }
+    }
+}
