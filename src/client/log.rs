@@ -263,9 +263,12 @@ impl Transport for ReplayTransport {
 mod tests {
     use super::*;
 
+    /// `None`: not an event; `Some(None)`: a bad event line; `Some(Some(..))`: the event.
+    type Want = Option<Option<(Direction, &'static [u8])>>;
+
     #[test]
     fn event_lines_parse_or_are_rejected() {
-        let cases: &[(&str, Option<Option<(Direction, &[u8])>>)] = &[
+        let cases: &[(&str, Want)] = &[
             ("0.5 tx 480a \"H\\n\"", Some(Some((Direction::Tx, b"H\n")))),
             ("1.25 rx 640d0a", Some(Some((Direction::Rx, b"d\r\n")))),
             ("# a comment", None),
