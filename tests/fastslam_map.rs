@@ -109,3 +109,72 @@ fn out_of_range_ids_are_rejected() {
     assert!(!m.remove(usize::MAX));
     assert!(m.is_empty());
 }
+
+#[test]
+fn visit_near_finds_everything_a_scan_finds() {
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut map = LandmarkMap::new();
+    for _ in 0..2000 {
+        let p = Vector2::new(
+            rng.random_range(-100.0..100.0),
+            rng.random_range(-100.0..100.0),
+        );
+        map.insert(Landmark {
+            mean: p,
+            cov: Matrix2::identity() * rng.random_range(0.0..2.0),
+            count: 1,
+            observed: 1,
+        });
+    }
+    // Move, remove and overwrite some so the subtree bounds must have been maintained.
+    let mut shared = map.clone();
+    for _ in 0..500 {
+        let id = rng.random_range(0..2000);
+        let to = Vector2::new(
+            rng.random_range(-300.0..300.0),
+            rng.random_range(-300.0..300.0),
+        );
+        match rng.random_range(0..3u32) {
+            0 => {
+                map.update(id, |l| l.mean = to);
+            }
+            1 => {
+                map.remove(id);
+            }
+            _ => {
+                map.set(
+                    id,
+                    Landmark {
+                        mean: to,
+                        cov: Matrix2::identity(),
+                        count: 1,
+                        observed: 1,
+                    },
+                );
+            }
+        }
+    }
+    for m in [&map, &mut shared] {
+        for _ in 0..200 {
+            let c = Vector2::new(
+                rng.random_range(-300.0..300.0),
+                rng.random_range(-300.0..300.0),
+            );
+            let r: f64 = rng.random_range(0.0..60.0);
+            let reach2 = |var: f64| (r + var).powi(2);
+            let mut got = Vec::new();
+            m.visit_near(&c, reach2, |id, l| {
+                if (l.mean - c).norm_squared() <= reach2(l.cov.trace()) {
+                    got.push(id)
+                }
+            });
+            let want: Vec<usize> = m
+                .iter()
+                .filter(|(_, l)| (l.mean - c).norm_squared() <= reach2(l.cov.trace()))
+                .map(|(i, _)| i)
+                .collect();
+            got.sort_unstable();
+            assert_eq!(got, want, "query at {c:?} radius {r}");
+        }
+    }
+}

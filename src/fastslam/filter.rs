@@ -337,17 +337,17 @@ impl<M: MotionModel> FastSlam<M> {
                     pose_cov[(0, 0)] + pose_cov[(1, 1)] + o.z.x * o.z.x * pose_cov[(2, 2)];
                 let gate = self.config.gate_chi2;
                 let mut best: Option<Scored> = None;
-                for (id, lm) in map.iter() {
-                    let bound = 2.0 * (lm.cov.trace() + obs_tr + pose_tr) * gate;
-                    if (lm.mean - zp).norm_squared() > bound {
-                        continue;
+                let reach2 = |max_var: f64| 2.0 * (max_var + obs_tr + pose_tr) * gate;
+                map.visit_near(&zp, reach2, |id, lm| {
+                    if (lm.mean - zp).norm_squared() > reach2(lm.cov.trace()) {
+                        return;
                     }
                     if let Some(c) = score(id, lm) {
                         if c.d2 <= gate && best.as_ref().is_none_or(|b| c.log_lik > b.log_lik) {
                             best = Some(c);
                         }
                     }
-                }
+                });
                 match best {
                     Some(c) if c.log_lik >= self.config.new_landmark_likelihood.ln() => {
                         Match::Existing(c)
@@ -470,22 +470,26 @@ impl<M: MotionModel> FastSlam<M> {
     }
 
     /// Decrements the counters of landmarks that should have been seen but were not; removes
-    /// those that fall below zero. O(K) per particle (a scan of the map).
+    /// those that fall below zero. A spatial query of the map (subtrees out of range skipped).
     fn negative_evidence(&self, p: &mut Particle, seen: &[usize]) {
         let Some(range) = self.config.perceptual_range else {
             return;
         };
-        let missed: Vec<usize> = p
-            .map
-            .iter()
-            .filter(|(id, lm)| {
-                !seen.contains(id) && {
-                    let d = lm.mean - p.pose.xy();
-                    range.contains(d.norm(), wrap_angle(d.y.atan2(d.x) - p.pose.z))
+        let mut missed = Vec::new();
+        let pos = p.pose.xy();
+        let reach2 = range.max_range * range.max_range;
+        p.map.visit_near(
+            &pos,
+            |_| reach2,
+            |id, lm| {
+                let d = lm.mean - pos;
+                if !seen.contains(&id)
+                    && range.contains(d.norm(), wrap_angle(d.y.atan2(d.x) - p.pose.z))
+                {
+                    missed.push(id);
                 }
-            })
-            .map(|(id, _)| id)
-            .collect();
+            },
+        );
         for id in missed {
             let mut dead = false;
             p.map.update(id, |lm| {

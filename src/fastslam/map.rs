@@ -26,10 +26,70 @@ pub struct Landmark {
     pub observed: u32,
 }
 
+/// Summary of a subtree: the bounding box of its landmarks' means and their largest covariance
+/// trace, so that spatial queries can skip whole subtrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Bounds {
+    min: Vector2<f64>,
+    max: Vector2<f64>,
+    max_var: f64,
+}
+
+impl Bounds {
+    fn of(l: &Landmark) -> Self {
+        Self {
+            min: l.mean,
+            max: l.mean,
+            max_var: l.cov.trace(),
+        }
+    }
+
+    fn merge(&self, o: &Bounds) -> Self {
+        Self {
+            min: self.min.inf(&o.min),
+            max: self.max.sup(&o.max),
+            max_var: self.max_var.max(o.max_var),
+        }
+    }
+
+    /// Squared distance from `p` to the box (0 inside).
+    fn dist2(&self, p: &Vector2<f64>) -> f64 {
+        let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);
+        let dy = (self.min.y - p.y).max(p.y - self.max.y).max(0.0);
+        dx * dx + dy * dy
+    }
+}
+
 #[derive(Debug, Clone)]
 enum Node {
     Leaf(Landmark),
-    Inner([Option<Arc<Node>>; 2]),
+    Inner {
+        ch: [Option<Arc<Node>>; 2],
+        bounds: Bounds,
+    },
+}
+
+fn node_bounds(n: &Node) -> Bounds {
+    match n {
+        Node::Leaf(l) => Bounds::of(l),
+        Node::Inner { bounds, .. } => *bounds,
+    }
+}
+
+/// The bounds of existing children; `None` when both are empty.
+fn children_bounds(ch: &[Option<Arc<Node>>; 2]) -> Option<Bounds> {
+    match (
+        ch[0].as_deref().map(node_bounds),
+        ch[1].as_deref().map(node_bounds),
+    ) {
+        (Some(a), Some(b)) => Some(a.merge(&b)),
+        (a, b) => a.or(b),
+    }
+}
+
+fn inner(ch: [Option<Arc<Node>>; 2]) -> Option<Node> {
+    let bounds = children_bounds(&ch)?;
+    Some(Node::Inner { ch, bounds })
 }
 
 /// A persistent map from landmark id to [`Landmark`].
@@ -79,13 +139,13 @@ impl LandmarkMap {
         let mut node = self.root.as_deref()?;
         for level in (0..self.depth).rev() {
             match node {
-                Node::Inner(ch) => node = ch[(id >> level) & 1].as_deref()?,
+                Node::Inner { ch, .. } => node = ch[(id >> level) & 1].as_deref()?,
                 Node::Leaf(_) => return None,
             }
         }
         match node {
             Node::Leaf(l) => Some(l),
-            Node::Inner(_) => None,
+            Node::Inner { .. } => None,
         }
     }
 
@@ -95,7 +155,7 @@ impl LandmarkMap {
         self.next_id += 1;
         while id >= self.capacity() {
             if let Some(old) = self.root.take() {
-                self.root = Some(Arc::new(Node::Inner([Some(old), None])));
+                self.root = inner([Some(old), None]).map(Arc::new);
             }
             self.depth += 1;
         }
@@ -115,7 +175,7 @@ impl LandmarkMap {
         }
         while id >= self.capacity() {
             if let Some(old) = self.root.take() {
-                self.root = Some(Arc::new(Node::Inner([Some(old), None])));
+                self.root = inner([Some(old), None]).map(Arc::new);
             }
             self.depth += 1;
         }
@@ -139,24 +199,40 @@ impl LandmarkMap {
             return false;
         }
         let depth = self.depth;
-        let Some(mut node) = self.root.as_mut() else {
-            return false;
-        };
-        for level in (0..depth).rev() {
-            match Arc::make_mut(node) {
-                Node::Inner(ch) => match ch[(id >> level) & 1].as_mut() {
-                    Some(n) => node = n,
-                    None => return false,
-                },
-                Node::Leaf(_) => return false,
-            }
+        let mut f = Some(f);
+        update_rec(&mut self.root, id, depth, &mut f)
+    }
+
+    /// Visits every landmark whose subtree may lie within reach of `p`: a subtree is skipped
+    /// when the squared distance from `p` to its bounding box exceeds `reach2(max_var)`, where
+    /// `max_var` is the largest covariance trace inside it. The caller applies its exact test to
+    /// each visited landmark. Ids are issued in creation order, so subtrees are spatially
+    /// coherent along a trajectory and a local query visits O(log K + nearby) nodes.
+    pub fn visit_near(
+        &self,
+        p: &Vector2<f64>,
+        reach2: impl Fn(f64) -> f64,
+        mut visit: impl FnMut(usize, &Landmark),
+    ) {
+        let mut stack: Vec<(&Node, u32, usize)> = Vec::with_capacity(2 * self.depth as usize + 2);
+        if let Some(r) = self.root.as_deref() {
+            stack.push((r, self.depth, 0));
         }
-        match Arc::make_mut(node) {
-            Node::Leaf(l) => {
-                f(l);
-                true
+        while let Some((node, level, prefix)) = stack.pop() {
+            match node {
+                Node::Leaf(l) => visit(prefix, l),
+                Node::Inner { ch, bounds } => {
+                    if bounds.dist2(p) > reach2(bounds.max_var) {
+                        continue;
+                    }
+                    let l = level.saturating_sub(1);
+                    for bit in [1usize, 0] {
+                        if let Some(c) = ch[bit].as_deref() {
+                            stack.push((c, l, prefix | (bit << l)));
+                        }
+                    }
+                }
             }
-            Node::Inner(_) => false,
         }
     }
 
@@ -206,25 +282,69 @@ fn put_rec(
     if value.is_none() && slot.is_none() {
         return (false, false);
     }
-    let node = slot.get_or_insert_with(|| Arc::new(Node::Inner([None, None])));
-    let inner = Arc::make_mut(node);
-    if let Node::Leaf(_) = inner {
-        *inner = Node::Inner([None, None]);
+    let placeholder = || {
+        Arc::new(Node::Inner {
+            ch: [None, None],
+            bounds: Bounds::of(&EMPTY),
+        })
+    };
+    let node = Arc::make_mut(slot.get_or_insert_with(placeholder));
+    if let Node::Leaf(_) = node {
+        *node = Node::Inner {
+            ch: [None, None],
+            bounds: Bounds::of(&EMPTY),
+        };
     }
-    let Node::Inner(ch) = inner else {
+    let Node::Inner { ch, bounds } = node else {
         return (false, false);
     };
     let res = put_rec(&mut ch[(id >> (level - 1)) & 1], id, level - 1, value);
-    if ch[0].is_none() && ch[1].is_none() {
-        *slot = None;
+    match children_bounds(ch) {
+        Some(b) => *bounds = b,
+        None => *slot = None,
     }
     res
 }
 
+fn update_rec(
+    slot: &mut Option<Arc<Node>>,
+    id: usize,
+    level: u32,
+    f: &mut Option<impl FnOnce(&mut Landmark)>,
+) -> bool {
+    let Some(node) = slot.as_mut() else {
+        return false;
+    };
+    match Arc::make_mut(node) {
+        Node::Leaf(l) if level == 0 => match f.take() {
+            Some(f) => {
+                f(l);
+                true
+            }
+            None => false,
+        },
+        Node::Inner { ch, bounds } if level > 0 => {
+            let done = update_rec(&mut ch[(id >> (level - 1)) & 1], id, level - 1, f);
+            if let Some(b) = children_bounds(ch) {
+                *bounds = b;
+            }
+            done
+        }
+        _ => false,
+    }
+}
+
+const EMPTY: Landmark = Landmark {
+    mean: Vector2::new(0.0, 0.0),
+    cov: Matrix2::new(0.0, 0.0, 0.0, 0.0),
+    count: 0,
+    observed: 0,
+};
+
 fn count_nodes(n: &Node) -> usize {
     match n {
         Node::Leaf(_) => 1,
-        Node::Inner(ch) => 1 + ch.iter().flatten().map(|c| count_nodes(c)).sum::<usize>(),
+        Node::Inner { ch, .. } => 1 + ch.iter().flatten().map(|c| count_nodes(c)).sum::<usize>(),
     }
 }
 
@@ -232,7 +352,7 @@ fn shared_rec(a: Option<&Arc<Node>>, b: Option<&Arc<Node>>) -> usize {
     match (a, b) {
         (Some(a), Some(b)) if Arc::ptr_eq(a, b) => count_nodes(a),
         (Some(a), Some(b)) => match (&**a, &**b) {
-            (Node::Inner(ca), Node::Inner(cb)) => {
+            (Node::Inner { ch: ca, .. }, Node::Inner { ch: cb, .. }) => {
                 shared_rec(ca[0].as_ref(), cb[0].as_ref())
                     + shared_rec(ca[1].as_ref(), cb[1].as_ref())
             }
@@ -255,7 +375,7 @@ impl<'a> Iterator for Iter<'a> {
         while let Some((node, level, prefix)) = self.stack.pop() {
             match node {
                 Node::Leaf(l) => return Some((prefix, l)),
-                Node::Inner(ch) => {
+                Node::Inner { ch, .. } => {
                     for bit in [1usize, 0] {
                         if let Some(c) = ch[bit].as_deref() {
                             let l = level.saturating_sub(1);

@@ -14,10 +14,14 @@
 //! * maps are persistent trees ([`LandmarkMap`]): resampling copies a particle in O(1) and an
 //!   update copies O(log K) nodes per touched landmark.
 //!
-//! Cost per observation and particle: O(log K) with known association; maximum-likelihood
-//! association scans the particle's K landmarks (a cheap Euclidean bound first, the Mahalanobis
-//! gate and likelihood only for the survivors), so it is O(K). Negative evidence is also an O(K)
-//! scan per particle and update when enabled.
+//! Cost per observation and particle: O(log K) with known association. Maximum-likelihood
+//! association asks the particle's map for the landmarks near the observation: every tree node
+//! keeps the bounding box of its subtree's landmarks (and their largest covariance), so subtrees
+//! beyond a conservative bound of the Mahalanobis gate are skipped; the survivors get a cheap
+//! Euclidean bound, then the exact gate and likelihood. Because ids follow creation order along
+//! the trajectory, subtrees are spatially coherent and a query costs about O(log K + nearby
+//! landmarks); the worst case (landmarks created in spatially random order) is still O(K).
+//! Negative evidence uses the same query with the perceptual range.
 //!
 //! ```
 //! use khepera::fastslam::{
