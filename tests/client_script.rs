@@ -16,6 +16,16 @@ fn client(script: ScriptTransport) -> Client<ScriptTransport> {
     Client::new(script, config()).expect("script client")
 }
 
+/// A 400-character line with its terminator (the decoder's limit is 256).
+const OVERLONG: &[u8] = &{
+    let mut line = [b'7'; 402];
+    line[0] = b'h';
+    line[1] = b',';
+    line[400] = b'\r';
+    line[401] = b'\n';
+    line
+};
+
 /// One H exchange whose only reply is `reply`: with retries=0 the client must report `want`.
 #[test]
 fn every_detectable_fault_of_a_reply_is_an_error() {
@@ -33,7 +43,7 @@ fn every_detectable_fault_of_a_reply_is_an_error() {
             ErrorKind::BadReply,
         ),
         ("another command's reply", b"e,1,2\r\n", ErrorKind::BadReply),
-        ("overlong line", &[b'h'; 400], ErrorKind::BadReply),
+        ("overlong line", OVERLONG, ErrorKind::BadReply),
         ("no terminator", b"h,12,3", ErrorKind::BadReply),
         ("missing reply", b"", ErrorKind::Timeout),
         (
@@ -329,4 +339,45 @@ fn a_recorded_session_replays_to_the_same_results() {
     let replay = ReplayTransport::open(&path).expect("replay");
     let mut diverged = Client::new(replay, ClientConfig::default()).expect("diverged");
     assert_eq!(diverged.read_speed().unwrap_err().kind(), ErrorKind::Io);
+}
+
+/// Out-of-range and ill-shaped values in every kind of reply are errors, not values.
+#[test]
+fn out_of_range_reply_fields_are_errors() {
+    let cases: &[(&str, Command, &str)] = &[
+        ("N", Command::ReadProximity, "n,1,2,3,4,5,6,7,1024"),
+        ("N", Command::ReadProximity, "n,1,2,3,4,5,6,7,-1"),
+        ("N", Command::ReadProximity, "n,1,2,3,4,5,6,7"),
+        ("O", Command::ReadAmbient, "o,1,2,3,4,5,6,7,8,9"),
+        ("K", Command::ReadMotionStatus, "k,1,3,0,1,1,0"),
+        ("K", Command::ReadMotionStatus, "k,2,1,0,1,1,0"),
+        ("I,6", Command::ReadAnalog { channel: 6 }, "i,5000"),
+        ("B", Command::ReadVersion, "b,5.01"),
+        ("B", Command::ReadVersion, "b,5 01,5.00"),
+        ("E", Command::ReadSpeed, "e,1,x"),
+        ("D,0,0", Command::SetSpeed { left: 0, right: 0 }, "d,1"),
+        (
+            "T,1,B",
+            Command::Turret {
+                id: 1,
+                order: "B".into(),
+            },
+            "t,2,b,1",
+        ),
+    ];
+    for (line, command, reply) in cases {
+        let script = ScriptTransport::new().reply(line, reply);
+        let mut c = Client::new(
+            script,
+            ClientConfig {
+                retries: 0,
+                ..config()
+            },
+        )
+        .expect("client");
+        match c.execute(command) {
+            Ok(v) => panic!("{reply:?} was returned as {v:?}"),
+            Err(e) => assert_eq!(e.kind(), ErrorKind::BadReply, "{reply:?}: {e}"),
+        }
+    }
 }
