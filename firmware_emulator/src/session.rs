@@ -175,6 +175,26 @@ mod tests {
     }
 
     #[test]
+    fn delay_and_stall_faults_hold_the_reply_and_the_link_clock() {
+        let cases: &[(&str, u64)] = &[
+            ("delay=1,delay_ms=50", 50),
+            ("stall=70,stall_rate=1", 70),
+            ("stall=70,stall_rate=1,delay=1,delay_ms=5", 75),
+            ("delay=0", 0),
+        ];
+        for &(spec, ms) in cases {
+            let mut s = session(Some(spec));
+            let out = s.handle(Ok("H")).unwrap();
+            assert_eq!(out.hold, Duration::from_millis(ms), "{spec}");
+            assert_eq!(out.bytes, b"h,0,0\r\n", "{spec}");
+            let t0 = s.firmware().now();
+            s.handle(Ok("H")).unwrap();
+            // The second command waits behind the first one's hold, in simulated time too.
+            assert!(s.firmware().now() - t0 >= ms * MS, "{spec}");
+        }
+    }
+
+    #[test]
     fn a_restart_fault_prints_the_banner_instead_of_the_reply() {
         let mut s = session(Some("restart=1"));
         let out = s.handle(Ok("B")).unwrap();

@@ -14,7 +14,7 @@ use crate::error::{EmuError, Result};
 use crate::session::{Outgoing, Session};
 
 /// How long a reply may wait for room in the pty buffer before it is dropped (no client).
-const WRITE_TIMEOUT: Duration = Duration::from_millis(500);
+const WRITE_TIMEOUT: Duration = Duration::from_millis(100);
 /// Poll period: how often stop signals and exclusive locks are checked.
 const POLL_MS: u16 = 100;
 /// Read buffer size.

@@ -119,7 +119,12 @@ mod tests {
             let _ = std::fs::remove_file(&path);
             assert_eq!((world.width_mm(), world.height_mm()), (200, 150), "{ext}");
             // Pixel (x, y) from the top-left is row y + 1, column x + 1.
-            let cases = [(10.5, 149.5, 100), (19.5, 145.5, 100), (20.5, 149.5, 0), (199.5, 0.5, 1)];
+            let cases = [
+                (10.5, 149.5, 100),
+                (19.5, 145.5, 100),
+                (20.5, 149.5, 0),
+                (199.5, 0.5, 1),
+            ];
             for (x, y, want) in cases {
                 assert_eq!(world.colour_at(x, y), want, "{ext} ({x}, {y})");
             }

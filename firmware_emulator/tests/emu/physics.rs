@@ -153,3 +153,25 @@ fn proximity_saturates_near_a_wall_and_reads_low_in_free_space() {
         assert!(n.iter().all(|v| *v < 100), "{n:?}");
     }
 }
+
+#[test]
+fn the_wall_clock_moves_the_robot_in_real_time_with_pacing() {
+    let emu = Emu::start(&[
+        "--world",
+        "empty",
+        "--clock",
+        "wall",
+        "--time-scale",
+        "2",
+        "--seed",
+        "5",
+    ]);
+    let mut c = emu.client();
+    assert_eq!(c.ask("D,20,20"), "d");
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let h = c.ask("H");
+    let counts: Vec<i64> = h[2..].split(',').map(|v| v.parse().unwrap()).collect();
+    // At least 0.6 simulated seconds at 20 pulses a tick (minus the motor lag) have passed.
+    assert!(counts.iter().all(|&v| v > 1000), "{h}");
+    assert_eq!(c.ask("D,0,0"), "d");
+}
