@@ -11,11 +11,6 @@ use khepera::client::conformance;
 use khepera::client::{open_serial, Client, ClientConfig, ErrorKind, SerialTransport};
 use khepera::protocol::{ControlMode, LedAction, Profile, WheelProfile};
 
-/// Checks the emulator is known to fail today, reported to its owner: its banner lines start with
-/// a space (" Serial Communication Protocol") where `tools.vectors` wants the exact line. Remove
-/// the entry when the emulator or the vector changes.
-const KNOWN_EMULATOR_DIVERGENCES: [&str; 1] = ["vectors/tools/tool_restart"];
-
 fn fast() -> ClientConfig {
     ClientConfig {
         base_timeout: Duration::from_millis(150),
@@ -98,7 +93,7 @@ fn conformance_passes_through_one_percent_corruption() {
     let results = conformance::run(&mut robot, &options, |_| {});
     let failed: Vec<String> = results
         .iter()
-        .filter(|r| !r.passed && !KNOWN_EMULATOR_DIVERGENCES.contains(&r.name.as_str()))
+        .filter(|r| !r.passed)
         .map(|r| r.line())
         .collect();
     assert!(results.len() > 50, "only {} checks ran", results.len());
