@@ -75,9 +75,10 @@ const CASES: [Case; 3] = [
     ),
 ];
 
-#[test]
-fn the_report_arenas_are_mapped() {
-    for (world, flags, rmse, lerr, falses, beats_odometry) in CASES {
+/// Runs one case of [`CASES`] (one test each, so they run in parallel).
+fn check(case: usize) {
+    {
+        let (world, flags, rmse, lerr, falses, beats_odometry) = CASES[case];
         let mut args = vec!["--world", world, "--seed", "1", "--emu-seed", "1"];
         args.extend_from_slice(flags);
         let (dir, s) = demo(&args);
@@ -113,6 +114,21 @@ fn the_report_arenas_are_mapped() {
             .as_array()
             .is_some_and(|l| !l.is_empty() && l[0]["cov"].is_array() && l[0]["count"].is_i64()));
     }
+}
+
+#[test]
+fn fig11_weighted_maps_the_obstacle_and_beats_dead_reckoning() {
+    check(0);
+}
+
+#[test]
+fn fig15_likelihood_maps_all_three_obstacles() {
+    check(1);
+}
+
+#[test]
+fn fig15_lookup_on_an_exact_robot_maps_all_three_obstacles() {
+    check(2);
 }
 
 #[test]
@@ -277,4 +293,58 @@ fn a_recorded_session_replays_to_the_same_map() {
         let b = std::fs::read(replayed.join(file)).unwrap();
         assert!(a == b, "{file} differs between the live run and its replay");
     }
+}
+
+#[test]
+fn ctrl_c_stops_the_robot_and_saves_the_map() {
+    let emu = Emulator::start(Options {
+        world: "empty".into(),
+        seed: 5,
+        ..Options::default()
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("long.plan");
+    std::fs::write(&plan, "straight 1 50000\n").unwrap();
+    let log = dir.path().join("session.log");
+    let out = dir.path().join("run");
+    let child = Command::new(khepera_binary())
+        .args(["slam", "--seed", "1", "--port"])
+        .arg(&emu.link)
+        .arg("--plan")
+        .arg(&plan)
+        .arg("--log")
+        .arg(&log)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::fs::read_to_string(&log).map_or(0, |l| l.matches(" \"C,").count()) < 5 {
+        assert!(
+            Instant::now() < deadline,
+            "the controller never started moving the robot"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("interrupted at step") && stderr.contains("robot stop (D,0,0): sent"),
+        "{stderr}"
+    );
+    assert_eq!(json(&out.join("map.json"))["ended"], "interrupted");
+    let log = std::fs::read_to_string(&log).unwrap();
+    let last_tx = log.lines().rev().find(|l| l.contains(" tx ")).unwrap();
+    assert!(
+        last_tx.ends_with("\"D,0,0\\n\""),
+        "last command sent: {last_tx}"
+    );
 }

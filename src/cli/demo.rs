@@ -403,8 +403,8 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
         }
     }
     let note = format!(
-        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles.\n\n",
-        args.seeds, args.seeds, args.particles
+        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles, FastSLAM {}, slip {}, p0 {}, wheel noise {}/mm, emulator odometry error {}.\n\n",
+        args.seeds, args.seeds, args.particles, args.fastslam, args.slip, args.p0, args.noise_per_mm, args.odometry_error
     );
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("results.md"), format!("{note}{table}"))?;
