@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use common::{Emulator, Options};
 use khepera::client::conformance;
-use khepera::client::{open_serial, Client, ClientConfig, ErrorKind, SerialTransport};
+use khepera::client::{open_serial, Client, ClientConfig, ErrorKind, OpenError, SerialTransport};
 use khepera::protocol::{ControlMode, LedAction, Profile, WheelProfile};
 
 fn fast() -> ClientConfig {
@@ -242,4 +242,13 @@ async fn the_async_client_drives_the_emulator_with_tokio_serial() {
         .iter()
         .all(|v| *v <= 1023));
     robot.stop().await.expect("stop");
+}
+
+#[test]
+fn a_second_opener_is_told_the_port_is_busy() {
+    let emu = Emulator::start(Options::default());
+    let _first = connect(&emu, fast());
+    let err = open_serial(&emu.link, 9600, fast()).unwrap_err();
+    assert!(matches!(err, OpenError::Busy { .. }), "{err}");
+    assert!(err.to_string().contains("busy"), "{err}");
 }
