@@ -381,3 +381,14 @@ fn out_of_range_reply_fields_are_errors() {
         }
     }
 }
+
+/// A duplicate reply left over from an earlier exchange is never taken for the next command's.
+#[test]
+fn a_leftover_duplicate_is_not_the_next_answer() {
+    let script = ScriptTransport::new()
+        .on("H", Reaction::Reply(b"h,1,1\r\nh,1,1\r\n".to_vec()))
+        .reply("H", "h,2,2");
+    let mut c = client(script);
+    assert_eq!(c.read_position().expect("first").left, 1);
+    assert_eq!(c.read_position().expect("second").left, 2);
+}

@@ -280,9 +280,12 @@ impl Exchange {
     }
 
     /// The first step: a drain when an earlier attempt timed out (its late reply must not be
-    /// taken for this command's), else the send.
+    /// taken for this command's) or a banner is pending, else the send.
     pub(crate) fn start(&mut self, engine: &mut Engine) -> Step {
-        if std::mem::take(&mut engine.dirty) {
+        // Lines already buffered arrived before the command was sent: they cannot answer it
+        // (a banner among them is reported by the drain).
+        engine.drained();
+        if std::mem::take(&mut engine.dirty) || engine.banner.is_some() {
             self.after_drain = AfterDrain::Resend;
             return Step::Drain;
         }
