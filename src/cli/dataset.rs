@@ -156,7 +156,7 @@ pub struct VictoriaParkArgs {
     /// Range noise std, m (default 0.5; RFS-SLAM's √0.025 diverges here).
     #[arg(long)]
     pub sigma_range: Option<f64>,
-    /// Bearing noise std, rad (default 0.02; RFS-SLAM's √0.000025 diverges here).
+    /// Bearing noise std, rad (default 0.03; RFS-SLAM's √0.000025 diverges here).
     #[arg(long)]
     pub sigma_bearing: Option<f64>,
     /// Existence counters with negative evidence (landmarks not seen inside 5..70 m, ±90°).

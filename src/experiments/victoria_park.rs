@@ -81,14 +81,14 @@ pub struct VpParams {
 
 impl Default for VpParams {
     /// RFS-SLAM's odometry noise (variances 0.2 and 0.025) and range limits (5..70 m), with the
-    /// measurement noise inflated to 0.5 m and 0.02 rad: with RFS-SLAM's own 0.025 m² and
+    /// measurement noise inflated to 0.5 m and 0.03 rad: with RFS-SLAM's own 0.025 m² and
     /// 0.000025 rad² the particles degenerate (resampling at every scan) and the run diverges.
     fn default() -> Self {
         Self {
             sigma_v: 0.2f64.sqrt(),
             sigma_steer: 0.025f64.sqrt(),
             sigma_range: 0.5,
-            sigma_bearing: 0.02,
+            sigma_bearing: 0.03,
             min_range: 5.0,
             max_range: 70.0,
             new_landmark_d2: 16.0,
