@@ -252,3 +252,27 @@ fn a_second_opener_is_told_the_port_is_busy() {
     assert!(matches!(err, OpenError::Busy { .. }), "{err}");
     assert!(err.to_string().contains("busy"), "{err}");
 }
+
+#[test]
+fn tools_return_their_output_and_restart_is_expected() {
+    let emu = Emulator::start(Options::default());
+    let mut robot = connect(&emu, fast());
+    assert!(!robot.help(None).expect("help").is_empty());
+    assert!(!robot.help(Some("D")).expect("help D").is_empty());
+    assert!(!robot.list().expect("list").is_empty());
+    robot.set_position_counters(9, 9).expect("G");
+    let banner = robot.restart().expect("restart");
+    assert!(
+        banner.iter().any(|l| khepera::client::is_banner(l)),
+        "{banner:?}"
+    );
+    assert_eq!(
+        robot.restarts(),
+        0,
+        "an asked-for restart is not an unexpected one"
+    );
+    let h = robot.read_position().expect("H after restart");
+    assert_eq!((h.left, h.right), (0, 0));
+    robot.set_serial_baud(9600).expect("serial 9600");
+    robot.version().expect("B after serial");
+}

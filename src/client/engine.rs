@@ -12,10 +12,24 @@ use super::idempotency::{idempotency, Idempotency};
 
 /// Bits per character on the wire: 1 start, 8 data, 2 stop (spec 1.1).
 const BITS_PER_CHAR: u64 = 11;
-/// The longest reply of a protocol command we budget time for (an `n,…` line with its CR LF).
-const MAX_REPLY_CHARS: u64 = 48;
-/// The longest `t,…` reply (a turret reply can be long).
-const MAX_TURRET_REPLY_CHARS: u64 = 160;
+/// The longest reply of each command, CR LF included, that its timeout budgets wire time for.
+fn reply_chars(kind: CommandKind) -> u64 {
+    match kind {
+        // `b,<bios>,<protocol>`: two version texts of up to 32 characters.
+        CommandKind::ReadVersion => 70,
+        // Two signed 32-bit values.
+        CommandKind::ReadSpeed | CommandKind::ReadPosition => 26,
+        CommandKind::ReadAnalog => 8,
+        // Six fields, the two errors signed 32-bit.
+        CommandKind::ReadMotionStatus => 38,
+        // Eight 10-bit readings.
+        CommandKind::ReadProximity | CommandKind::ReadAmbient => 44,
+        CommandKind::ReadBus => 7,
+        CommandKind::Turret => 160,
+        // The acknowledgements, or `z,Protocol error` (18).
+        _ => 18,
+    }
+}
 
 /// Substrings that mark a line of the reset banner (spec 1.4), matched case-insensitively.
 pub const BANNER_MARKERS: [&str; 6] = [
@@ -87,17 +101,14 @@ impl ClientConfig {
     }
 
     /// The timeout of one attempt of `command`: the override for its kind if set, else the base
-    /// timeout plus twice the wire time of the command and its longest reply.
+    /// timeout plus twice the wire time of the command (at most 24 characters; 140 for `T`) and
+    /// of its longest reply. So each command has its own timeout: `d` is short, `n,…` longer.
     pub fn timeout_for(&self, command: &Command) -> Duration {
         match command.kind() {
             None => self.tool_timeout,
             Some(kind) => self.timeouts.get(&kind).copied().unwrap_or_else(|| {
-                let reply = if kind == CommandKind::Turret {
-                    MAX_TURRET_REPLY_CHARS
-                } else {
-                    MAX_REPLY_CHARS
-                };
-                self.base_timeout + self.wire_time(2 * (reply + 24))
+                let sent = if kind == CommandKind::Turret { 140 } else { 24 };
+                self.base_timeout + self.wire_time(2 * (reply_chars(kind) + sent))
             }),
         }
     }
@@ -508,6 +519,7 @@ mod tests {
         };
         let n = Command::ReadProximity;
         assert!(slow.timeout_for(&n) > fast.timeout_for(&n));
+        assert!(slow.timeout_for(&n) > slow.timeout_for(&Command::SetSpeed { left: 0, right: 0 }));
         assert!(fast.timeout_for(&n) >= fast.base_timeout);
         let turret = Command::Turret {
             id: 1,

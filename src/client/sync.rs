@@ -495,6 +495,12 @@ impl<T: Transport> Client<T> {
 impl<T: Transport> Client<T> {
     typed_api!([] []);
 
+    /// `serial <baud>`: switches the robot's line to another rate, then the transport follows.
+    /// Returns whatever the robot printed at the old rate.
+    pub fn set_serial_baud(&mut self, baud: u32) -> Result<Vec<String>> {
+        self.tool(&Tool::Serial(baud))
+    }
+
     /// Polls `K` every `poll` until both wheels are on target, for at most `limit`; returns the
     /// last status, or a timeout error naming `K` when the move did not finish in time.
     pub fn wait_on_target(&mut self, limit: Duration, poll: Duration) -> Result<MotionStatus> {

@@ -199,6 +199,22 @@ macro_rules! typed_api {
             self.ack(c) $($w)*
         }
 
+        /// `restart`: resets the robot (like its reset button) and returns the banner it prints.
+        /// Its counters, speeds, profile and PID gains are back at their reset values.
+        pub $($a)* fn restart(&mut self) -> Result<Vec<String>> {
+            self.tool(&Tool::Restart) $($w)*
+        }
+
+        /// `help` or `help <module>`: the firmware's help text.
+        pub $($a)* fn help(&mut self, module: Option<&str>) -> Result<Vec<String>> {
+            self.tool(&Tool::Help(module.map(str::to_string))) $($w)*
+        }
+
+        /// `list`: the firmware's modules.
+        pub $($a)* fn list(&mut self) -> Result<Vec<String>> {
+            self.tool(&Tool::List) $($w)*
+        }
+
         $($a)* fn ack(&mut self, c: Command) -> Result<()> {
             match self.execute(&c) $($w)* ? {
                 Response::Ack(_) => Ok(()),
