@@ -103,7 +103,11 @@ fn console_reads_lines_from_stdin() {
         .expect("console");
     assert!(out.status.success(), "{out:?}");
     let text = stdout(&out);
-    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        text.contains("  # BIOS "),
+        "the console explains replies: {text}"
+    );
+    let lines: Vec<&str> = text.lines().filter(|l| !l.starts_with("  # ")).collect();
     assert!(lines[0].starts_with("b,"), "{text}");
     assert_eq!(lines[1], "z,Protocol error");
     assert!(

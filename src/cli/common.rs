@@ -10,7 +10,7 @@ use clap::ValueEnum;
 use khepera::client::{
     Client, ClientConfig, LoggingTransport, ReplayTransport, SerialTransport, Transport,
 };
-use khepera::protocol::Eol;
+use khepera::protocol::{ControlMode, Eol, Response, RobotUnits, WheelStatus};
 
 /// A transport of any kind, chosen at run time.
 pub type AnyTransport = Box<dyn Transport + Send>;
@@ -92,4 +92,41 @@ impl Connection {
         }
         Client::new(transport, self.config()).with_context(|| format!("opening {}", self.port))
     }
+}
+
+/// One wheel's K status in words.
+pub fn wheel(w: &WheelStatus) -> String {
+    let mode = match w.mode {
+        ControlMode::Speed => "speed",
+        ControlMode::Position => "position",
+        ControlMode::Pwm => "pwm",
+    };
+    let target = if w.on_target { "on target" } else { "moving" };
+    format!("{target}, {mode} mode, error {}", w.error)
+}
+
+/// What a reply line means, in words and SI units (for the console), if it says more than "ok".
+pub fn explain(line: &str) -> Option<String> {
+    let units = RobotUnits::KHEPERA_II;
+    Some(match Response::parse(line).ok()? {
+        Response::Position { left, right } => format!(
+            "counters: left {:.1} mm, right {:.1} mm",
+            units.pulses_to_mm(f64::from(left)),
+            units.pulses_to_mm(f64::from(right))
+        ),
+        Response::Speed { left, right } => format!(
+            "speeds: left {:.0} mm/s, right {:.0} mm/s",
+            units.speed_to_mm_s(f64::from(left)),
+            units.speed_to_mm_s(f64::from(right))
+        ),
+        Response::MotionStatus { left, right } => {
+            format!("left {} | right {}", wheel(&left), wheel(&right))
+        }
+        Response::Proximity(_) => {
+            "proximity 0..1023 (0 = nothing), sensors left 90° clockwise to back left".into()
+        }
+        Response::Ambient(_) => "ambient light, high = dark (≈500 in darkness)".into(),
+        Response::Version { bios, protocol } => format!("BIOS {bios}, protocol {protocol}"),
+        _ => return None,
+    })
 }

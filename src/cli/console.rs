@@ -5,9 +5,10 @@ use std::path::PathBuf;
 
 use khepera::client::{Client, ErrorKind, Transport};
 
-use super::common::Connection;
+use super::common::{explain, Connection};
 
-/// Interactive console: type command lines (`H`, `D,10,10`, `help`), see the replies. Lines the
+/// Interactive console: type command lines (`H`, `D,10,10`, `help`), see the replies (with what
+/// they mean in mm, mm/s and words, on a `  # ` line after a reply that says more than ok). Lines the
 /// codec knows are checked and retried like any client call; other lines are sent verbatim.
 /// `:quit` (or Ctrl-D) leaves; on leaving the robot is stopped (`D,0,0`). Without a terminal,
 /// lines are read from standard input.
@@ -38,7 +39,16 @@ fn handle<T: Transport>(client: &mut Client<T>, line: &str) -> anyhow::Result<bo
     }
     match client.request_line(line) {
         Ok(lines) if lines.is_empty() => println!("(no reply)"),
-        Ok(lines) => lines.iter().for_each(|l| println!("{l}")),
+        Ok(lines) => {
+            for l in &lines {
+                println!("{l}");
+            }
+            if let [only] = lines.as_slice() {
+                if let Some(meaning) = explain(only) {
+                    println!("  # {meaning}");
+                }
+            }
+        }
         Err(e) if e.kind() == ErrorKind::Io => return Err(e.into()),
         Err(e) => println!("error: {e}"),
     }

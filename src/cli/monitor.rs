@@ -6,9 +6,9 @@ use std::io::{IsTerminal, Write as _};
 use std::time::Duration;
 
 use khepera::client::{ClientError, ErrorKind};
-use khepera::protocol::{Command, ControlMode, Response, RobotUnits, WheelStatus};
+use khepera::protocol::{Command, Response, RobotUnits};
 
-use super::common::Connection;
+use super::common::{wheel, Connection};
 
 /// Live view of H, E, N, O and K, refreshed every `--interval-ms` (pipelined: one round trip).
 /// On a terminal the screen is redrawn; otherwise (or with `--plain`) one block is printed per
@@ -36,16 +36,6 @@ const QUERIES: [Command; 5] = [
     Command::ReadAmbient,
     Command::ReadMotionStatus,
 ];
-
-fn wheel(w: &WheelStatus) -> String {
-    let mode = match w.mode {
-        ControlMode::Speed => "speed",
-        ControlMode::Position => "position",
-        ControlMode::Pwm => "pwm",
-    };
-    let target = if w.on_target { "on target" } else { "moving" };
-    format!("{target}, {mode} mode, error {}", w.error)
-}
 
 fn readings(values: &[u16; 8]) -> String {
     values
