@@ -355,7 +355,14 @@ pub fn run<T: Transport>(
                     }
                     let (outcome, attempts) = play_case(client, case, options.attempts);
                     let passed = outcome.is_ok();
-                    let detail = outcome.unwrap_or_else(|e| e);
+                    let detail = match outcome {
+                        Ok(summary) => summary,
+                        Err(e) if case.has(Flag::Decision) => format!(
+                            "{e} (the expected reply is a project decision, spec 7: a real \
+                             robot may answer otherwise)"
+                        ),
+                        Err(e) => e,
+                    };
                     push(
                         CheckResult {
                             name: format!("vectors/{file}/{}", case.name),
