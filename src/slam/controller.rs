@@ -20,16 +20,74 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 use thiserror::Error;
 
-use crate::client::{Client, ClientError, Transport};
+use crate::client::{Client, ClientError, ErrorKind, Transport};
 use crate::fastslam::{
-    Algorithm, Association, Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing, ResampleMode,
-    WheelTravel,
+    Algorithm, Association, Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing,
+    ResampleMode, WheelTravel,
 };
 
 use super::motion::SlipDrive;
 use super::output::{MapFile, MapLandmark, ParticleRow, PoseOut, TrajectoryRow, MAP_FORMAT};
 use super::plan::{Plan, StepKind};
 use super::sensor::{AveragedReading, Measurement, SensorModel};
+
+/// Consecutive failed K/N polls (after the client's retries) tolerated within one move.
+const MAX_POLL_FAILURES: usize = 10;
+
+/// Readings of H taken to confirm an encoder count that is not the expected target.
+const ENCODER_READS: usize = 5;
+
+/// Pulses an encoder may end away from its C target and still count as on target.
+const TARGET_TOLERANCE: i64 = 2;
+
+/// Whether a client error may go away on the next exchange (a garbled, missing or refused
+/// reply), as opposed to a dead, stalled or restarted robot.
+fn transient(e: &ClientError) -> bool {
+    matches!(
+        e.kind(),
+        ErrorKind::BadReply | ErrorKind::Timeout | ErrorKind::Protocol | ErrorKind::CommandNotFound
+    )
+}
+
+/// Reads the encoders (H), guarding the odometry against a corrupted reply that still parses
+/// (a dropped digit, which no client of this checksum-less protocol can detect): a reading within
+/// [`TARGET_TOLERANCE`] of the expected C target is taken at once; otherwise H is read again until
+/// two consecutive readings agree (at most [`ENCODER_READS`] reads; then the last one).
+fn read_encoders<T: Transport>(
+    robot: &mut Client<T>,
+    expected: Option<(i64, i64)>,
+) -> Result<(i64, i64), ClientError> {
+    let mut previous: Option<(i64, i64)> = None;
+    let mut last_error = None;
+    for _ in 0..ENCODER_READS {
+        let h = match robot.read_position() {
+            Ok(h) => (i64::from(h.left), i64::from(h.right)),
+            Err(e) if transient(&e) => {
+                last_error = Some(e);
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let on_target = expected.is_some_and(|t| {
+            (h.0 - t.0).abs() <= TARGET_TOLERANCE && (h.1 - t.1).abs() <= TARGET_TOLERANCE
+        });
+        if on_target || previous == Some(h) {
+            return Ok(h);
+        }
+        if previous.is_some() {
+            log::warn!("encoder readings disagree: {previous:?} then {h:?}; reading again");
+        }
+        previous = Some(h);
+    }
+    match (previous, last_error) {
+        (Some(h), _) => Ok(h),
+        (None, Some(e)) => Err(e),
+        (None, None) => Err(ClientError::Usage {
+            command: "H".into(),
+            problem: "no encoder reading was taken".into(),
+        }),
+    }
+}
 
 /// The counters' safe range for C targets (the protocol allows ±(2²³ − 2)).
 const TARGET_LIMIT: i64 = (1 << 23) - 2;
@@ -340,8 +398,7 @@ fn drive<T: Transport>(
             right: cfg.profile,
         })
         .map_err(at(0))?;
-    let h = robot.read_position().map_err(at(0))?;
-    let mut enc = (i64::from(h.left), i64::from(h.right));
+    let mut enc = read_encoders(robot, None).map_err(at(0))?;
     run.snapshot(StepData {
         step: 0,
         kind: "start",
@@ -366,8 +423,7 @@ fn drive<T: Transport>(
         owed = (owed.0 - dl as f64 * mpp, owed.1 - dr as f64 * mpp);
         if (enc.0 + dl).abs() > TARGET_LIMIT || (enc.1 + dr).abs() > TARGET_LIMIT {
             robot.set_position_counters(0, 0).map_err(at(n))?;
-            let h = robot.read_position().map_err(at(n))?;
-            enc = (i64::from(h.left), i64::from(h.right));
+            enc = read_encoders(robot, Some((0, 0))).map_err(at(n))?;
         }
         let target = (enc.0 + dl, enc.1 + dr);
         robot
@@ -376,14 +432,37 @@ fn drive<T: Transport>(
         let started = Instant::now();
         let mut readings = Vec::new();
         let mut polls = 0;
+        let mut failures = 0;
         loop {
             if interrupt.load(Ordering::SeqCst) {
                 return Err(ControllerError::Interrupted(n));
             }
-            let status = robot.motion_status().map_err(at(n))?;
-            readings.push(robot.read_proximity().map_err(at(n))?);
+            // A garbled or missing K or N reply (after the client's own retries) costs one poll,
+            // not the run; only a run of them, or a dead link, ends it.
+            let status = match robot.motion_status() {
+                Ok(s) => Some(s),
+                Err(e) if transient(&e) && failures < MAX_POLL_FAILURES => {
+                    failures += 1;
+                    log::warn!("step {n}: K failed ({e}); polling on");
+                    None
+                }
+                Err(e) => return Err(at(n)(e)),
+            };
+            match robot.read_proximity() {
+                Ok(r) => {
+                    readings.push(r);
+                    if status.is_some() {
+                        failures = 0;
+                    }
+                }
+                Err(e) if transient(&e) && failures < MAX_POLL_FAILURES => {
+                    failures += 1;
+                    log::warn!("step {n}: N failed ({e}); sample skipped");
+                }
+                Err(e) => return Err(at(n)(e)),
+            }
             polls += 1;
-            if status.on_target() {
+            if status.is_some_and(|s| s.on_target()) {
                 break;
             }
             if polls >= cfg.max_polls || started.elapsed() > cfg.step_timeout {
@@ -394,8 +473,7 @@ fn drive<T: Transport>(
                 });
             }
         }
-        let h = robot.read_position().map_err(at(n))?;
-        let after = (i64::from(h.left), i64::from(h.right));
+        let after = read_encoders(robot, Some(target)).map_err(at(n))?;
         let travel = WheelTravel {
             left: (after.0 - enc.0) as f64 * mpp,
             right: (after.1 - enc.1) as f64 * mpp,
