@@ -38,13 +38,35 @@ pub(super) fn drive(
     if ds == 0.0 {
         return planned;
     }
-    if world.disc_is_free(x0 + dx, y0 + dy, radius) {
+    let key = [x0, y0, dx, dy];
+    let stuck = robot.blocked == Some(key);
+    if !stuck && world.disc_is_free(x0 + dx, y0 + dy, radius) {
         robot.pose.x += dx;
         robot.pose.y += dy;
+        robot.blocked = None;
         return planned;
     }
     robot.collided = true;
-    // Furthest free fraction along the planned translation.
+    let (x, y) = if stuck {
+        (x0, y0)
+    } else {
+        blocked_move(world, (x0, y0), (dx, dy), radius)
+    };
+    robot.blocked = (x == x0 && y == y0).then_some(key);
+    robot.pose.x = x;
+    robot.pose.y = y;
+    let moved = ((x - x0).powi(2) + (y - y0).powi(2)).sqrt() / ds.abs();
+    let slip = rng.random_range(p.slip.0..=p.slip.1);
+    let fraction = (moved + slip).min(1.0);
+    let spin = (planned[1] - planned[0]) / 2.0;
+    let trans = (planned[0] + planned[1]) / 2.0;
+    [trans * fraction - spin, trans * fraction + spin]
+}
+
+/// Where a blocked translation from `from` by `d` ends: as far along it as the body can go,
+/// then sliding along x or y for the rest.
+fn blocked_move(world: &World, from: (f64, f64), d: (f64, f64), radius: f64) -> (f64, f64) {
+    let ((x0, y0), (dx, dy)) = (from, d);
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     for _ in 0..BISECTIONS {
         let mid = (lo + hi) / 2.0;
@@ -61,14 +83,7 @@ pub(super) fn drive(
     } else if world.disc_is_free(x, y + ry, radius) {
         y += ry;
     }
-    robot.pose.x = x;
-    robot.pose.y = y;
-    let moved = ((x - x0).powi(2) + (y - y0).powi(2)).sqrt() / ds.abs();
-    let slip = rng.random_range(p.slip.0..=p.slip.1);
-    let fraction = (moved + slip).min(1.0);
-    let spin = (planned[1] - planned[0]) / 2.0;
-    let trans = (planned[0] + planned[1]) / 2.0;
-    [trans * fraction - spin, trans * fraction + spin]
+    (x, y)
 }
 
 #[cfg(test)]

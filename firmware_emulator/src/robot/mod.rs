@@ -49,6 +49,9 @@ pub struct Robot {
     pub params: RobotParams,
     /// True when the last tick's translation was blocked by a wall.
     pub collided: bool,
+    /// The last fully blocked translation: (x, y, dx, dy). The same push from the same place is
+    /// blocked again without a new geometric test (a robot pushing a wall for a long time).
+    pub(crate) blocked: Option<[f64; 4]>,
 }
 
 impl Robot {
@@ -59,6 +62,7 @@ impl Robot {
             wheels: [Wheel::default(), Wheel::default()],
             params,
             collided: false,
+            blocked: None,
         }
     }
 

@@ -1,7 +1,14 @@
 //! [`Grid`]: the padded colour matrix and the geometric queries on it.
 
+use std::sync::OnceLock;
+
+use super::distance::wall_distances;
+
+/// Largest distance from a point to the centre of the cell holding it.
+const HALF_DIAGONAL: f64 = 0.707_107;
+
 /// The arena's colour matrix with its border, one cell a millimetre; 0 = free.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Grid {
     width: usize,
     height: usize,
@@ -9,6 +16,17 @@ pub struct Grid {
     stride: usize,
     rows: usize,
     cells: Vec<u8>,
+    distances: OnceLock<Vec<f32>>,
+}
+
+impl std::fmt::Debug for Grid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Grid")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("border", &self.border)
+            .finish_non_exhaustive()
+    }
 }
 
 impl Grid {
@@ -28,6 +46,7 @@ impl Grid {
             stride,
             rows,
             cells,
+            distances: OnceLock::new(),
         }
     }
 
@@ -50,6 +69,7 @@ impl Grid {
     pub fn set_arena(&mut self, row: usize, col: usize, grey: u8) {
         if row < self.height && col < self.width {
             self.cells[(row + self.border) * self.stride + col + self.border] = grey;
+            self.distances = OnceLock::new();
         }
     }
 
@@ -77,16 +97,71 @@ impl Grid {
         self.index(x, y).map_or(255, |i| self.cells[i])
     }
 
+    /// Distance from the centre of the cell holding (x, y) to the nearest wall-cell centre, mm
+    /// (computed once per grid, on first use); `None` outside the grid.
+    pub fn wall_distance(&self, x: f64, y: f64) -> Option<f64> {
+        let i = self.index(x, y)?;
+        let d = self
+            .distances
+            .get_or_init(|| wall_distances(&self.cells, self.stride, self.rows));
+        Some(f64::from(d[i]))
+    }
+
     /// True when no wall cell's centre lies within `radius` of (x, y).
+    ///
+    /// The distance transform settles most queries at once; near contact only the annulus of
+    /// cells where a wall can still be is checked.
     pub fn disc_is_free(&self, x: f64, y: f64, radius: f64) -> bool {
+        let Some(d) = self.wall_distance(x, y) else {
+            return false;
+        };
+        if d - HALF_DIAGONAL > radius {
+            return true;
+        }
+        if d + HALF_DIAGONAL <= radius {
+            return false;
+        }
+        let inner = (d - HALF_DIAGONAL).max(0.0);
+        let (r2, i2) = (radius * radius, inner * inner);
+        let (y0, y1) = ((y - radius).floor() as i64, (y + radius).ceil() as i64);
+        for cy in y0..=y1 {
+            let dy = cy as f64 + 0.5 - y;
+            let dy2 = dy * dy;
+            if dy2 > r2 {
+                continue;
+            }
+            let outer = (r2 - dy2).sqrt();
+            let hole = if i2 > dy2 { (i2 - dy2).sqrt() } else { 0.0 };
+            // Cells with hole ≤ |dx| ≤ outer: two segments (one when there is no hole).
+            let segments = if hole > 0.0 {
+                [(x - outer, x - hole), (x + hole, x + outer)]
+            } else {
+                [(x - outer, x + outer), (1.0, 0.0)]
+            };
+            for (lo, hi) in segments {
+                if lo > hi {
+                    continue;
+                }
+                let (x0, x1) = ((lo - 0.5).floor() as i64, (hi - 0.5).ceil() as i64);
+                for cx in x0..=x1 {
+                    let dx = cx as f64 + 0.5 - x;
+                    if dx * dx + dy2 <= r2 && self.colour_at(cx as f64 + 0.5, cy as f64 + 0.5) != 0
+                    {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// The exhaustive form of [`Grid::disc_is_free`] (every cell of the bounding box).
+    pub fn disc_is_free_exhaustive(&self, x: f64, y: f64, radius: f64) -> bool {
         let r2 = radius * radius;
         let (x0, x1) = ((x - radius).floor() as i64, (x + radius).ceil() as i64);
         let (y0, y1) = ((y - radius).floor() as i64, (y + radius).ceil() as i64);
         for cy in y0..=y1 {
             let dy = cy as f64 + 0.5 - y;
-            if dy * dy > r2 {
-                continue;
-            }
             for cx in x0..=x1 {
                 let dx = cx as f64 + 0.5 - x;
                 if dx * dx + dy * dy <= r2 && self.colour_at(cx as f64 + 0.5, cy as f64 + 0.5) != 0
@@ -109,6 +184,7 @@ impl Grid {
                 if (px - x).powi(2) + (py - y).powi(2) <= r2 {
                     if let Some(i) = self.index(px, py) {
                         self.cells[i] = grey;
+                        self.distances = OnceLock::new();
                     }
                 }
             }
@@ -156,5 +232,28 @@ mod tests {
         for (x, y, r, want) in cases {
             assert_eq!(g.disc_is_free(x, y, r), want, "({x}, {y}, {r})");
         }
+    }
+
+    #[test]
+    fn the_fast_disc_test_agrees_with_the_exhaustive_one() {
+        let mut g = Grid::new(120, 100, 20, 255);
+        for (row, col) in [(10, 10), (50, 60), (51, 60), (99, 0), (30, 100)] {
+            g.set_arena(row, col, 9);
+        }
+        let mut disagree = Vec::new();
+        for i in 0..4000 {
+            let x = -5.0 + (i % 67) as f64 * 1.9 + (i / 67) as f64 * 0.013;
+            let y = -5.0 + (i / 67) as f64 * 1.83;
+            for r in [3.0, 17.5, 35.0] {
+                if g.disc_is_free(x, y, r) != g.disc_is_free_exhaustive(x, y, r) {
+                    disagree.push((x, y, r));
+                }
+            }
+        }
+        assert!(
+            disagree.is_empty(),
+            "{:?}",
+            &disagree[..disagree.len().min(5)]
+        );
     }
 }

@@ -17,6 +17,7 @@
 
 mod arena;
 mod builtin;
+mod distance;
 mod export;
 mod grid;
 mod image;
