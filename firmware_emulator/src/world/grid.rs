@@ -5,7 +5,7 @@ use std::sync::OnceLock;
 use super::distance::wall_distances;
 
 /// Largest distance from a point to the centre of the cell holding it.
-const HALF_DIAGONAL: f64 = 0.707_107;
+const HALF_DIAGONAL: f64 = std::f64::consts::FRAC_1_SQRT_2 + 1e-9;
 
 /// The arena's colour matrix with its border, one cell a millimetre; 0 = free.
 #[derive(Clone)]
