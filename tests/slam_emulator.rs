@@ -110,6 +110,20 @@ fn check(case: usize) {
         ] {
             assert!(dir.path().join(file).exists(), "{world}: no {file}");
         }
+        if world == "fig11" {
+            // The 90° turn as 10 steps of 4.165 mm (52.06 pulses): the rounding is carried, so the
+            // ten moves add up to round(41.65 / 0.08) = 521 pulses a wheel.
+            let traj = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
+            let enc: Vec<(i64, i64)> = traj
+                .lines()
+                .skip(1)
+                .map(|l| {
+                    let f: Vec<&str> = l.split(',').collect();
+                    (f[4].parse().unwrap(), f[5].parse().unwrap())
+                })
+                .collect();
+            assert_eq!((enc[22].0 - enc[12].0, enc[22].1 - enc[12].1), (521, -521));
+        }
         let map = json(&dir.path().join("map.json"));
         assert_eq!(map["ended"], "completed");
         assert!(map["landmarks"]

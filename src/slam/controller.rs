@@ -519,3 +519,65 @@ fn drive<T: Transport>(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::client::{ClientConfig, Reaction, ScriptTransport};
+
+    fn client(replies: &[&str]) -> Client<ScriptTransport> {
+        let mut script = ScriptTransport::new();
+        for r in replies {
+            script = script.reply("H", r);
+        }
+        let config = ClientConfig {
+            flush_on_open: false,
+            ..ClientConfig::default()
+        };
+        Client::new(script, config).unwrap()
+    }
+
+    #[test]
+    fn encoder_readings_are_confirmed() {
+        // (expected target, H replies, result, H commands sent)
+        let cases: [(Option<(i64, i64)>, &[&str], (i64, i64), usize); 5] = [
+            (Some((100, 100)), &["h,100,100"], (100, 100), 1),
+            (Some((100, 100)), &["h,101,98"], (101, 98), 1),
+            // A dropped digit (10 instead of 100) parses; the next reading is on target.
+            (Some((100, 100)), &["h,10,100", "h,100,100"], (100, 100), 2),
+            // No target known (the start): two readings must agree.
+            (None, &["h,5,-5", "h,5,-5"], (5, -5), 2),
+            // The robot really is elsewhere: two agreeing readings are believed.
+            (
+                Some((100, 100)),
+                &["h,70,70", "h,7,70", "h,7,70"],
+                (7, 70),
+                3,
+            ),
+        ];
+        for (expected, replies, want, sent) in cases {
+            let mut c = client(replies);
+            assert_eq!(
+                read_encoders(&mut c, expected).unwrap(),
+                want,
+                "{replies:?}"
+            );
+            assert_eq!(c.transport_mut().sent().len(), sent, "{replies:?}");
+        }
+    }
+
+    #[test]
+    fn a_dead_link_is_not_transient() {
+        let script = ScriptTransport::new().on("H", Reaction::Unplug);
+        let mut c = Client::new(
+            script,
+            ClientConfig {
+                flush_on_open: false,
+                ..ClientConfig::default()
+            },
+        )
+        .unwrap();
+        let e = read_encoders(&mut c, None).unwrap_err();
+        assert!(!transient(&e), "{e}");
+    }
+}
