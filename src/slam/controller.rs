@@ -540,7 +540,8 @@ mod tests {
     #[test]
     fn encoder_readings_are_confirmed() {
         // (expected target, H replies, result, H commands sent)
-        let cases: [(Option<(i64, i64)>, &[&str], (i64, i64), usize); 5] = [
+        type Case<'a> = (Option<(i64, i64)>, &'a [&'a str], (i64, i64), usize);
+        let cases: [Case<'_>; 5] = [
             (Some((100, 100)), &["h,100,100"], (100, 100), 1),
             (Some((100, 100)), &["h,101,98"], (101, 98), 1),
             // A dropped digit (10 instead of 100) parses; the next reading is on target.
