@@ -8,7 +8,9 @@ use std::time::Duration;
 
 use common::{Emulator, Options};
 use khepera::client::conformance;
-use khepera::client::{open_serial, Client, ClientConfig, ErrorKind, OpenError, SerialTransport};
+use khepera::client::{
+    open_serial, Client, ClientConfig, ErrorKind, LoggingTransport, OpenError, SerialTransport,
+};
 use khepera::protocol::{ControlMode, LedAction, Profile, WheelProfile};
 
 fn fast() -> ClientConfig {
@@ -275,4 +277,53 @@ fn tools_return_their_output_and_restart_is_expected() {
     assert_eq!((h.left, h.right), (0, 0));
     robot.set_serial_baud(9600).expect("serial 9600");
     robot.version().expect("B after serial");
+}
+
+#[test]
+fn late_replies_are_not_taken_for_other_commands() {
+    let emu = faulty("delay=0.3,delay_ms=250");
+    let config = ClientConfig {
+        base_timeout: Duration::from_millis(100),
+        ..fast()
+    };
+    let log = emu.dir().join("late.log");
+    let port = SerialTransport::open(&emu.link, 9600).expect("open");
+    let logged = LoggingTransport::create(port, &log).expect("log");
+    let mut robot = Client::new(logged, config).expect("client");
+    let mut set = false;
+    for _ in 0..10 {
+        if robot.set_position_counters(321, -123).is_ok() {
+            set = true;
+            break;
+        }
+    }
+    assert!(set, "G never acknowledged");
+    let (mut calls, mut ok) = (0, 0);
+    for _ in 0..4 {
+        calls += 3;
+        if let Ok(h) = robot.read_position() {
+            assert_eq!((h.left, h.right), (321, -123));
+            ok += 1;
+        }
+        if let Ok(e) = robot.read_speed() {
+            assert_eq!((e.left, e.right), (0, 0));
+            ok += 1;
+        }
+        if let Ok(k) = robot.motion_status() {
+            assert!(k.on_target(), "{k:?}");
+            ok += 1;
+        }
+    }
+    assert!(
+        ok >= calls - 2,
+        "only {ok} of {calls} reads came through the retries"
+    );
+    let text = std::fs::read_to_string(&log).expect("log");
+    let resent = text.matches(" tx 480a ").count()
+        + text.matches(" tx 450a ").count()
+        + text.matches(" tx 4b0a ").count();
+    assert!(
+        resent > calls,
+        "no reply was delayed: the test proved nothing ({resent} sends)"
+    );
 }
