@@ -59,6 +59,27 @@ pub struct CalibrateArgs {
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The robot model whose sensors are calibrated.
+    #[arg(long, value_enum, default_value_t = RobotArg::Khepera2)]
+    pub robot: RobotArg,
+}
+
+/// The robot models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RobotArg {
+    /// Khepera II: 70 mm body, 100 mm proximity range.
+    Khepera2,
+    /// Khepera (I) as KiKS models it: 58 mm body, 50 mm proximity range.
+    Khepera,
+}
+
+impl RobotArg {
+    fn config(self) -> FirmwareConfig {
+        match self {
+            RobotArg::Khepera2 => FirmwareConfig::khepera_ii(),
+            RobotArg::Khepera => FirmwareConfig::khepera(),
+        }
+    }
 }
 
 /// The clock modes.
@@ -103,6 +124,9 @@ pub struct RunArgs {
     /// Also serve the firmware over TCP at ADDR (a bare port means 127.0.0.1:PORT).
     #[arg(long, value_name = "ADDR")]
     pub tcp: Option<String>,
+    /// The robot model.
+    #[arg(long, value_enum, default_value_t = RobotArg::Khepera2)]
+    pub robot: RobotArg,
     /// Per-wheel odometry gain error, e.g. 0.01,-0.01 (each wheel travels (1+e) times its count).
     #[arg(long, value_name = "L,R", allow_hyphen_values = true)]
     pub odometry_error: Option<String>,
@@ -171,7 +195,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
 
 fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
     let table = khepera_emulator::calibrate::lookup_table(
-        &khepera_emulator::sensors::Sensors::default(),
+        &args.robot.config().sensors,
         args.samples.clamp(1, 10_000),
         args.seed,
     )?;
@@ -262,7 +286,7 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
         s
     });
     let faults = args.faults.as_deref().map(FaultSpec::parse).transpose()?;
-    let mut config = FirmwareConfig::default();
+    let mut config = args.robot.config();
     if let Some(text) = &args.odometry_error {
         config.robot.gain_error = parse_pair(text)?;
     }

@@ -248,6 +248,28 @@ mod tests {
     }
 
     #[test]
+    fn the_reports_first_fig11_leg_is_free_for_a_khepera_only() {
+        // 120 mm straight from the start: the square's edge is 29.5 mm from the centre line.
+        let cases = [
+            (FirmwareConfig::khepera(), true),
+            (FirmwareConfig::khepera_ii(), false),
+        ];
+        for (config, free) in cases {
+            let mut f = Firmware::new(World::load("fig11").unwrap(), config, 1);
+            let start = f.pose();
+            f.handle_line("J,40,96,40,96");
+            f.handle_line("C,1500,1500");
+            f.advance_to(5000 * MS);
+            let p = f.pose();
+            let moved = ((p.x - start.x).powi(2) + (p.y - start.y).powi(2)).sqrt();
+            assert_eq!((moved - 120.0).abs() < 0.01, free, "moved {moved}");
+            // Free: on target. Blocked: the wheels slip, the counters lag the 1500 pulses.
+            let on_target = f.handle_line("H") == b"h,1500,1500\r\n";
+            assert_eq!(on_target, free);
+        }
+    }
+
+    #[test]
     fn speed_mode_e_lags_d_and_k_reports_modes() {
         let mut f = fw();
         f.handle_line("D,20,20");

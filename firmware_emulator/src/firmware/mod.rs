@@ -44,6 +44,23 @@ pub struct FirmwareConfig {
     pub sensors: Sensors,
 }
 
+impl FirmwareConfig {
+    /// A Khepera II (the default): 70 mm body, 100 mm proximity range.
+    pub fn khepera_ii() -> FirmwareConfig {
+        FirmwareConfig::default()
+    }
+
+    /// A Khepera (I) as KiKS models it (`robots/Khepera.m`): 58 mm body, 50 mm proximity range,
+    /// the same 53 mm wheel base and 0.08 mm a pulse.
+    pub fn khepera() -> FirmwareConfig {
+        let mut c = FirmwareConfig::default();
+        c.robot.units.body_diameter_mm = 58.0;
+        c.sensors = Sensors::for_body(58.0);
+        c.sensors.proximity.range_mm = 50.0;
+        c
+    }
+}
+
 /// The controller gains (stored and reported nowhere, as on the robot: they only tune it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Gains {

@@ -6,7 +6,8 @@
 //!    surface in 1 mm steps.
 //! 2. A ray's inverted distance `x = range − hit` gets KiKS's colour falloff
 //!    `x −= 0.5·x·(255 − grey)/255` (a black surface looks up to twice as far).
-//! 3. Each ray's signal is [`proximity_curve`] at the effective distance `range − x`, times the
+//! 3. Each ray's signal is [`proximity_curve`] at the effective distance `range − x` (scaled by
+//!    100 mm / range, so that a 50 mm Khepera I range compresses the curve), times the
 //!    angular sensitivity `cos²(ray angle)`; the sensor's signal is the strongest ray's. The
 //!    expected reading is `residual + signal · (1023 − residual)`: 1023 within 8 mm of a white
 //!    wall, `residual` with nothing in range.
@@ -110,7 +111,9 @@ impl ProximityParams {
             let mut x = (self.range_mm - hit).max(0.0);
             x -= 0.5 * x * f64::from(255 - grey) / 255.0;
             let gain = offset.cos().powi(2);
-            signal = signal.max(gain * proximity_curve(self.range_mm - x));
+            // The curve is the Khepera II's (100 mm); a shorter range compresses it.
+            let scaled = (self.range_mm - x) * 100.0 / self.range_mm.max(1.0);
+            signal = signal.max(gain * proximity_curve(scaled));
         }
         self.residual + signal * (1023.0 - self.residual)
     }

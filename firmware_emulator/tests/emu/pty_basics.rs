@@ -61,7 +61,9 @@ fn a_hundred_reconnects_even_after_an_exclusive_lock() {
     for i in 0..100 {
         let deadline = Instant::now() + TIMEOUT;
         let mut c = loop {
-            // A client killed while holding TIOCEXCL leaves the lock: the emulator clears it.
+            // A client killed while holding TIOCEXCL leaves the lock (the emulator holds the
+            // slave, so there is no last close): the emulator clears it. Root ignores the lock,
+            // so run as root this only shows that reconnecting works.
             match Client::try_open(&emu.link) {
                 Ok(c) => break c,
                 Err(_) if Instant::now() < deadline => {
