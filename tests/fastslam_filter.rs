@@ -134,3 +134,58 @@ fn a_single_particle_fastslam2_tracks() {
     assert!(rmse < 1.0, "position RMSE {rmse} m");
     assert_eq!(slam.best_map().len(), 8);
 }
+
+#[test]
+fn fastslam2_proposal_moves_the_pose_onto_the_measurements() {
+    use khepera::fastslam::{Landmark, LandmarkMap, Observation, PoseIncrement};
+    use nalgebra::{Matrix2, Vector2, Vector3};
+    // A prior map of three precisely known landmarks; the truth is offset from the prior mean
+    // by ~1σ of the pose prior. One FastSLAM 2.0 particle must land on the truth; FastSLAM 1.0
+    // (sampling the motion model only) cannot.
+    let truth = Pose::new(0.5, -0.3, 0.05);
+    let mut map = LandmarkMap::new();
+    let lms = [
+        Vector2::new(10.0, 0.0),
+        Vector2::new(0.0, 10.0),
+        Vector2::new(-10.0, 3.0),
+    ];
+    for m in lms {
+        map.insert(Landmark {
+            mean: m,
+            cov: Matrix2::identity() * 1e-8,
+            count: 1,
+            observed: 1,
+        });
+    }
+    let obs: Vec<Observation> = lms
+        .iter()
+        .enumerate()
+        .map(|(id, m)| {
+            let d = m - truth.xy();
+            Observation::with_id(
+                d.norm(),
+                khepera::fastslam::wrap_angle(d.y.atan2(d.x) - truth.z),
+                id,
+            )
+        })
+        .collect();
+    let motion = PoseIncrement {
+        std: Vector3::new(1.0, 1.0, 0.1),
+    };
+    let sensor = RangeBearing::from_std(0.01, 0.001);
+    // (algorithm, expected to reach the truth within 5 cm)
+    for (alg, converges) in [(Algorithm::FastSlam2, true), (Algorithm::FastSlam1, false)] {
+        let config = Config {
+            particles: 1,
+            algorithm: alg,
+            association: Association::Known,
+            ..Config::default()
+        };
+        let mut slam =
+            FastSlam::with_map(motion, sensor, config, Pose::zeros(), map.clone()).unwrap();
+        let mut rng = StdRng::seed_from_u64(21);
+        slam.step(&Vector3::zeros(), &obs, &mut rng);
+        let err = (slam.mean_pose() - truth).norm();
+        assert_eq!(err < 0.05, converges, "{alg:?}: error {err}");
+    }
+}

@@ -8,7 +8,7 @@ use clap::{Args as ClapArgs, Subcommand, ValueEnum};
 use khepera::experiments::{
     bailey, plot_sim, python_robotics, victoria_park, FilterOptions, SimReport,
 };
-use khepera::fastslam::{Algorithm, Association, ResampleMode};
+use khepera::fastslam::{Algorithm, Association, RangeBearing, ResampleMode};
 
 /// Which FastSLAM.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -187,6 +187,12 @@ pub struct PythonRoboticsArgs {
     /// Data association.
     #[arg(long, value_enum, default_value_t = AssociationArg::Known)]
     pub association: AssociationArg,
+    /// The filter's range noise std, m (the example's: 3.0; the simulator's truth: 0.3).
+    #[arg(long, default_value_t = 3.0)]
+    pub range_std: f64,
+    /// The filter's bearing noise std, degrees (the example's: 10; the simulator's truth: 2).
+    #[arg(long, default_value_t = 10.0)]
+    pub bearing_std_deg: f64,
     /// Filter options.
     #[command(flatten)]
     pub filter: FilterArgs,
@@ -229,7 +235,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let opts = a
                 .filter
                 .options(100, 1.0 / 1.5, association(a.association))?;
-            let trace = python_robotics::run(&opts)?;
+            if !(a.range_std > 0.0 && a.bearing_std_deg > 0.0) {
+                anyhow::bail!("--range-std and --bearing-std-deg must be positive");
+            }
+            let sensor = RangeBearing::from_std(a.range_std, a.bearing_std_deg.to_radians());
+            let trace = python_robotics::run_with_sensor(&opts, sensor)?;
             let out = a.filter.out_dir("python-robotics");
             plot_sim(&trace, &out)?;
             print_sim(&trace.report, a.filter.json, &out, "")

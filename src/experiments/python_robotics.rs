@@ -106,10 +106,17 @@ pub fn sensor() -> RangeBearing {
     RangeBearing::from_std(3.0, 10f64.to_radians())
 }
 
-/// Runs the filter over a simulated scenario and scores it.
+/// Runs the filter, with the example's sensor model, over a simulated scenario and scores it.
 pub fn run(opts: &FilterOptions) -> Result<SimTrace, ExperimentError> {
+    run_with_sensor(opts, sensor())
+}
+
+/// [`run`] with another filter sensor model (e.g. the simulator's true noise, 0.3 m and 2°).
+pub fn run_with_sensor(
+    opts: &FilterOptions,
+    sensor: RangeBearing,
+) -> Result<SimTrace, ExperimentError> {
     let steps = simulate(opts.seed);
-    let sensor = sensor();
     let p0 = super::p0_from_gate(&sensor.r, 16.0);
     let mut slam = FastSlam::new(motion(), sensor, opts.config(p0), Pose::zeros())?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x5bd1_e995);
