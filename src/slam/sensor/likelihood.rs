@@ -76,6 +76,10 @@ pub struct LikelihoodModel {
     pub activation: f64,
     /// Hypotheses within this log-likelihood of the best one form the measurement's posterior.
     pub basin: f64,
+    /// Measurements whose own standard deviations exceed these `(range mm, bearing rad)` are
+    /// dropped: the filter weighs every measurement with the nominal covariance, so one much less
+    /// certain than that would be over-trusted (`None` keeps all).
+    pub max_std: Option<(f64, f64)>,
     max_range: f64,
 }
 
@@ -126,6 +130,7 @@ impl LikelihoodModel {
             null_prior: 0.5,
             activation: 100.0,
             basin: 4.6,
+            max_std: Some((15.0, 30f64.to_radians())),
             max_range,
         }
     }
@@ -205,6 +210,11 @@ impl LikelihoodModel {
         let q = range * range;
         let jac = Matrix2::new(a / range, l / range, -l / q, a / q);
         let cov = jac * cov_xy * jac.transpose();
+        if let Some((sr, sb)) = self.max_std {
+            if cov[(0, 0)].sqrt() > sr || cov[(1, 1)].sqrt() > sb {
+                return None;
+            }
+        }
         Some(Measurement {
             range,
             bearing: l.atan2(a),
@@ -231,7 +241,8 @@ mod tests {
     fn recovers_positions_between_cells() {
         for sensors in [6, 8] {
             let table = synthetic_table(sensors);
-            let model = LikelihoodModel::new(&table, 1.0);
+            let mut model = LikelihoodModel::new(&table, 1.0);
+            model.max_std = None;
             assert!(model.hypotheses() > 1000);
             // (ahead, lateral, seen by several sensors: the position is pinned down to 5 mm)
             for (a, l, pinned) in [
@@ -268,6 +279,20 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn uncertain_measurements_are_dropped() {
+        let table = synthetic_table(6);
+        let mut model = LikelihoodModel::new(&table, 1.0);
+        let r = reading_at(&table, 37.0, 44.0, 5);
+        let m = model.convert(&r).unwrap();
+        let (sr, sb) = (m.cov[(0, 0)].sqrt(), m.cov[(1, 1)].sqrt());
+        // A gate just below the measurement's own spread drops it; just above keeps it.
+        model.max_std = Some((sr * 0.99, 1.0));
+        assert!(model.convert(&r).is_none());
+        model.max_std = Some((sr * 1.01, sb * 1.01));
+        assert!(model.convert(&r).is_some());
     }
 
     #[test]
