@@ -5,5 +5,6 @@ mod determinism;
 mod errors;
 mod physics;
 mod pty_basics;
+mod robustness;
 mod third_party;
 mod vectors;
