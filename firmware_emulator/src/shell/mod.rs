@@ -1,5 +1,5 @@
 //! The transports: a pty that behaves like a serial port, and optionally TCP. A thin,
-//! single-threaded shell around a [`Session`]: bytes in, lines to the session, replies out,
+//! single-threaded shell around a [`Session`](crate::session::Session): bytes in, lines to the session, replies out,
 //! paced at the baud rate unless told not to.
 
 mod pty;
