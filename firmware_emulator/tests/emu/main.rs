@@ -6,5 +6,6 @@ mod errors;
 mod physics;
 mod pty_basics;
 mod robustness;
+mod subcommands;
 mod third_party;
 mod vectors;
