@@ -8,7 +8,10 @@
 //! * [`sensors`]: the IR proximity and ambient models (world + pose → readings);
 //! * [`firmware`]: the pure command handler;
 //! * [`session`]: the firmware plus a clock, faults and a truth log, fed with bytes;
-//! * [`shell`]: the pty and TCP servers.
+//! * [`shell`]: the pty and TCP servers;
+//! * [`truth`] and [`faults`]: ground-truth files and seeded line faults;
+//! * [`calibrate`]: the report's proximity look-up table; [`bench`]: the measurements behind
+//!   `khepera-emu bench`.
 //!
 //! ```
 //! use khepera_emulator::firmware::{Firmware, FirmwareConfig};
