@@ -293,7 +293,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "  {:.0} s of recording, {} scans, {} detections, {} resamplings",
                 r.duration_s, r.scans, r.observations, r.resamples
             );
-            println!("  RMSE vs GPS     {:.2} m at {} fixes (after a least-squares rigid fit of the estimate onto GPS)", r.rmse_gps_m, r.gps_fixes);
+            println!(
+                "  RMSE vs GPS     {:.2} m at {} fixes (after a least-squares rigid fit of the estimate onto GPS)",
+                r.rmse_gps_m, r.gps_fixes
+            );
+            println!(
+                "                  {:.2} m when the fit also estimates the antenna's offset from the laser \
+                 ({:.2} m forward, {:.2} m left)",
+                r.rmse_gps_antenna_fit_m, r.antenna_offset_m[0], r.antenna_offset_m[1]
+            );
             println!(
                 "  landmarks       {} ({} seen at least twice)",
                 r.landmarks, r.landmarks_confirmed

@@ -92,6 +92,41 @@ pub fn fit_rigid(from: &[Vector2<f64>], to: &[Vector2<f64>]) -> Rigid2 {
     }
 }
 
+/// The rigid transform and a constant offset `o` in the vehicle frame (an antenna not at the
+/// tracked point) minimising `Σ |T(pᵢ + R(θᵢ)·o) − gᵢ|²`, by alternating the two linear
+/// least-squares problems (20 rounds, starting from `o = 0`).
+pub fn fit_rigid_with_offset(
+    poses: &[nalgebra::Vector3<f64>],
+    to: &[Vector2<f64>],
+) -> (Rigid2, Vector2<f64>) {
+    let n = poses.len().min(to.len());
+    let rot = |th: f64, v: &Vector2<f64>| {
+        let (s, c) = th.sin_cos();
+        Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    };
+    let mut o = Vector2::zeros();
+    let mut fit = Rigid2 {
+        theta: 0.0,
+        t: Vector2::zeros(),
+    };
+    if n < 3 {
+        return (fit, o);
+    }
+    for _ in 0..20 {
+        let pts: Vec<Vector2<f64>> = poses[..n].iter().map(|p| p.xy() + rot(p.z, &o)).collect();
+        fit = fit_rigid(&pts, &to[..n]);
+        let sum = poses[..n]
+            .iter()
+            .zip(&to[..n])
+            .fold(Vector2::zeros(), |acc, (p, g)| {
+                let y = rot(-fit.theta, &(g - fit.t)) - p.xy();
+                acc + rot(-p.z, &y)
+            });
+        o = sum / n as f64;
+    }
+    (fit, o)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,6 +144,30 @@ mod tests {
         let to: Vec<_> = from.iter().map(|p| truth.apply(p)).collect();
         let fit = fit_rigid(&from, &to);
         assert!((fit.theta - 0.7).abs() < 1e-9 && (fit.t - truth.t).norm() < 1e-9);
+    }
+
+    #[test]
+    fn fit_with_offset_recovers_the_antenna() {
+        let truth = Rigid2 {
+            theta: -0.4,
+            t: Vector2::new(1.0, 2.0),
+        };
+        let o = Vector2::new(-2.5, 0.4);
+        let poses: Vec<nalgebra::Vector3<f64>> = (0..50)
+            .map(|i| nalgebra::Vector3::new(i as f64, (i as f64 * 0.3).sin() * 5.0, i as f64 * 0.2))
+            .collect();
+        let gps: Vec<Vector2<f64>> = poses
+            .iter()
+            .map(|p| {
+                let (s, c) = p.z.sin_cos();
+                truth.apply(&(p.xy() + Vector2::new(c * o.x - s * o.y, s * o.x + c * o.y)))
+            })
+            .collect();
+        let (fit, got) = fit_rigid_with_offset(&poses, &gps);
+        assert!(
+            (got - o).norm() < 1e-6 && (fit.theta - truth.theta).abs() < 1e-6,
+            "{got:?} {fit:?}"
+        );
     }
 
     #[test]

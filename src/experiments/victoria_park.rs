@@ -12,7 +12,7 @@ use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
 use serde::Serialize;
 
-use super::metrics::{fit_rigid, Rigid2};
+use super::metrics::{fit_rigid, fit_rigid_with_offset, Rigid2};
 use super::{
     algorithm_name, association_name, p0_from_gate, parse_rows, pt, read_text, ExperimentError,
     FilterOptions,
@@ -104,6 +104,11 @@ impl Default for VpParams {
 pub struct VpReport {
     /// RMSE of the estimated positions at the GPS times against the GPS fixes, after the rigid fit, m.
     pub rmse_gps_m: f64,
+    /// The same RMSE when the fit also estimates a constant offset of the GPS antenna from the
+    /// laser in the vehicle frame (the antenna's mounting point is not published), m.
+    pub rmse_gps_antenna_fit_m: f64,
+    /// That offset `(forward, left)`, m.
+    pub antenna_offset_m: [f64; 2],
     /// Landmarks in the best particle's map.
     pub landmarks: usize,
     /// Wall time of the filter, s.
@@ -199,7 +204,7 @@ pub fn run(
         }
         if tg <= t {
             let m = slam.mean_pose();
-            est_at_gps.push(m.xy());
+            est_at_gps.push(m);
             gps_used.push(Vector2::new(data.gps[i_gps][1], data.gps[i_gps][2]));
             i_gps += 1;
         } else if ti <= t {
@@ -227,13 +232,26 @@ pub fn run(
         }
     }
     let wall = start.elapsed().as_secs_f64();
-    let fit: Rigid2 = fit_rigid(&est_at_gps, &gps_used);
-    let aligned: Vec<_> = est_at_gps.iter().map(|p| fit.apply(p)).collect();
+    let est_xy: Vec<Vector2<f64>> = est_at_gps.iter().map(|p| p.xy()).collect();
+    let fit: Rigid2 = fit_rigid(&est_xy, &gps_used);
+    let aligned: Vec<_> = est_xy.iter().map(|p| fit.apply(p)).collect();
     let rmse = super::metrics::rmse(aligned.iter().copied().zip(gps_used.iter().copied()));
+    let (fit_o, offset) = fit_rigid_with_offset(&est_at_gps, &gps_used);
+    let rmse_offset = super::metrics::rmse(est_at_gps.iter().zip(&gps_used).map(|(p, g)| {
+        let (s, c) = p.z.sin_cos();
+        (
+            fit_o.apply(
+                &(p.xy() + Vector2::new(c * offset.x - s * offset.y, s * offset.x + c * offset.y)),
+            ),
+            *g,
+        )
+    }));
     let duration = (t_prev - t0).max(0.0);
     let best = slam.best_map();
     let report = VpReport {
         rmse_gps_m: rmse,
+        rmse_gps_antenna_fit_m: rmse_offset,
+        antenna_offset_m: [offset.x, offset.y],
         landmarks: best.len(),
         wall_time_s: wall,
         real_time_factor: if wall > 0.0 {
