@@ -10,7 +10,7 @@
 //! * [`session`]: the firmware plus a clock, faults and a truth log, fed with bytes;
 //! * [`shell`]: the pty and TCP servers;
 //! * [`truth`] and [`faults`]: ground-truth files and seeded line faults;
-//! * [`calibrate`]: the report's proximity look-up table; [`bench`]: the measurements behind
+//! * [`calibrate`]: the report's proximity look-up table; [`bench`](mod@bench): the measurements behind
 //!   `khepera-emu bench`.
 //!
 //! ```
