@@ -52,6 +52,14 @@ fn c_1000_1000_ends_at_1000_1000_after_80_mm() {
     let (_, x, y, _) = last_pose(&truth);
     let d = ((x - x0).powi(2) + (y - y0).powi(2)).sqrt();
     assert!((d - 80.0).abs() < 0.01, "moved {d} mm");
+    let obstacles = truth.with_file_name("truth.obstacles.json");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(obstacles).unwrap()).unwrap();
+    assert_eq!(json["format"], "khepera-emu-obstacles/1");
+    assert_eq!(
+        (json["width_mm"].as_u64(), json["height_mm"].as_u64()),
+        (Some(650), Some(500))
+    );
 }
 
 #[test]

@@ -9,27 +9,30 @@ use rand::{RngExt, SeedableRng};
 use crate::common::{Client, Emu, TIMEOUT};
 
 #[test]
-fn prints_the_path_publishes_the_link_and_removes_it_on_sigterm() {
-    let mut emu = Emu::link_clock("empty");
-    assert!(
-        emu.pty.starts_with("/dev/pts/") && emu.pty.exists(),
-        "{:?}",
-        emu.pty
-    );
-    let mut raw = Client::open(&emu.link);
-    // The power-on banner waits in the line for the first client.
-    let mut banner = String::new();
-    while !banner.contains("Serial Communication Protocol") {
-        banner.push_str(&raw.line());
-        banner.push('\n');
+fn prints_the_path_publishes_the_link_and_removes_it_on_a_stop_signal() {
+    use nix::sys::signal::Signal;
+    for sig in [Signal::SIGTERM, Signal::SIGINT, Signal::SIGHUP] {
+        let mut emu = Emu::link_clock("empty");
+        assert!(
+            emu.pty.starts_with("/dev/pts/") && emu.pty.exists(),
+            "{:?}",
+            emu.pty
+        );
+        let mut raw = Client::open(&emu.link);
+        // The power-on banner waits in the line for the first client.
+        let mut banner = String::new();
+        while !banner.contains("Serial Communication Protocol") {
+            banner.push_str(&raw.line());
+            banner.push('\n');
+        }
+        drop(raw);
+        let status = emu.signal(sig);
+        assert!(status.success(), "{sig}: {status:?}");
+        assert!(
+            std::fs::symlink_metadata(&emu.link).is_err(),
+            "{sig}: link still there"
+        );
     }
-    drop(raw);
-    let status = emu.stop();
-    assert!(status.success(), "{status:?}");
-    assert!(
-        std::fs::symlink_metadata(&emu.link).is_err(),
-        "link still there"
-    );
 }
 
 #[test]
