@@ -189,3 +189,28 @@ fn fastslam2_proposal_moves_the_pose_onto_the_measurements() {
         assert_eq!(err < 0.05, converges, "{alg:?}: error {err}");
     }
 }
+
+#[test]
+fn bad_observations_are_ignored_and_clouds_can_be_drained() {
+    use khepera::fastslam::Observation;
+    let steps = simulate(1);
+    let config = Config {
+        particles: 5,
+        keep_clouds: true,
+        association: Association::MaximumLikelihood,
+        ..Config::default()
+    };
+    let mut slam = FastSlam::new(motion(), sensor(), config, Pose::zeros()).unwrap();
+    let mut rng = StdRng::seed_from_u64(1);
+    let junk = [
+        Observation::new(f64::NAN, 0.0),
+        Observation::new(-1.0, 0.0),
+        Observation::new(3.0, f64::INFINITY),
+    ];
+    slam.step(&steps[0].control, &junk, &mut rng);
+    assert!(slam.best_map().is_empty());
+    assert!(slam.weights().iter().all(|w| (w - 0.2).abs() < 1e-12));
+    slam.step(&steps[1].control, &[], &mut rng);
+    assert_eq!(slam.take_clouds().len(), 2);
+    assert!(slam.clouds().is_empty());
+}

@@ -153,6 +153,12 @@ impl<M: MotionModel> FastSlam<M> {
         &self.clouds
     }
 
+    /// Hands over the clouds kept so far and forgets them (for long runs that write them out
+    /// as they go instead of holding them all).
+    pub fn take_clouds(&mut self) -> Vec<Cloud> {
+        std::mem::take(&mut self.clouds)
+    }
+
     /// Number of updates run and how many of them resampled.
     pub fn counters(&self) -> (usize, usize) {
         (self.updates, self.resamples)
@@ -204,6 +210,8 @@ impl<M: MotionModel> FastSlam<M> {
 
     /// Incorporates one scan's observations (possibly none: a scan that saw nothing still gives
     /// negative evidence), normalises the weights and resamples per the configured mode.
+    /// Observations with a non-finite value or a negative range are ignored; with known
+    /// association, observations without an id are ignored.
     pub fn update<R: Rng + ?Sized>(
         &mut self,
         observations: &[Observation],
