@@ -127,6 +127,10 @@ pub struct RunArgs {
     /// The robot model.
     #[arg(long, value_enum, default_value_t = RobotArg::Khepera2)]
     pub robot: RobotArg,
+    /// Random odometry error: each tick each wheel really travels (1 + N(0, SIGMA)) times its
+    /// count, e.g. 0.02.
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.0)]
+    pub odometry_noise: f64,
     /// Per-wheel odometry gain error, e.g. 0.01,-0.01 (each wheel travels (1+e) times its count).
     #[arg(long, value_name = "L,R", allow_hyphen_values = true)]
     pub odometry_error: Option<String>,
@@ -290,6 +294,13 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
     if let Some(text) = &args.odometry_error {
         config.robot.gain_error = parse_pair(text)?;
     }
+    if !(0.0..0.5).contains(&args.odometry_noise) {
+        return Err(usage(format!(
+            "--odometry-noise {}: expected a standard deviation in [0, 0.5)",
+            args.odometry_noise
+        )));
+    }
+    config.robot.travel_noise = args.odometry_noise;
     let clock = match args.clock {
         ClockArg::Link => ClockMode::Link,
         ClockArg::Wall => ClockMode::Wall {

@@ -23,10 +23,15 @@ pub(super) fn drive(
 ) -> [f64; 2] {
     let p = robot.params;
     let k = p.units.mm_per_pulse;
-    let travel = [
+    let mut travel = [
         planned[0] * k * (1.0 + p.gain_error[0]),
         planned[1] * k * (1.0 + p.gain_error[1]),
     ];
+    if p.travel_noise > 0.0 {
+        for t in travel.iter_mut().filter(|t| **t != 0.0) {
+            *t *= 1.0 + p.travel_noise * gaussian(rng);
+        }
+    }
     let dtheta = (travel[1] - travel[0]) / p.units.wheel_base_mm;
     let ds = (travel[0] + travel[1]) / 2.0;
     let radius = p.units.body_diameter_mm / 2.0;
@@ -63,6 +68,13 @@ pub(super) fn drive(
     [trans * fraction - spin, trans * fraction + spin]
 }
 
+/// A standard normal draw (Box–Muller).
+fn gaussian(rng: &mut StdRng) -> f64 {
+    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
 /// Where a blocked translation from `from` by `d` ends: as far along it as the body can go,
 /// then sliding along x or y for the rest.
 fn blocked_move(world: &World, from: (f64, f64), d: (f64, f64), radius: f64) -> (f64, f64) {
@@ -93,6 +105,28 @@ mod tests {
     use super::*;
     use crate::pose::Pose;
     use crate::robot::RobotParams;
+
+    #[test]
+    fn travel_noise_spreads_the_pose_but_not_the_counts() {
+        let world = World::load("empty").unwrap();
+        let mut rng = StdRng::seed_from_u64(2);
+        let params = RobotParams {
+            travel_noise: 0.05,
+            ..RobotParams::default()
+        };
+        let mut xs = Vec::new();
+        for _ in 0..200 {
+            let mut r = Robot::new(Pose::new(325.0, 250.0, 0.0), params);
+            let c = drive(&mut r, &world, [100.0, 100.0], &mut rng);
+            assert_eq!(c, [100.0, 100.0]);
+            xs.push(r.pose.x - 325.0);
+        }
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64).sqrt();
+        // 8 mm a tick, each wheel ±5 %: the mean stays, the spread is 8 · 0.05 / √2 ≈ 0.28 mm.
+        assert!((mean - 8.0).abs() < 0.1, "{mean}");
+        assert!(sd > 0.2 && sd < 0.37, "{sd}");
+    }
 
     #[test]
     fn free_motion_is_exact_and_a_wall_blocks_with_slip() {

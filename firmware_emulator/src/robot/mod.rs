@@ -22,6 +22,9 @@ pub struct RobotParams {
     /// Per-wheel odometry gain error (left, right): a wheel really travels `(1 + e)` times what
     /// its encoder counts, so dead reckoning drifts. 0 = perfect wheels.
     pub gain_error: [f64; 2],
+    /// Random odometry error: each tick, each moving wheel's real travel is multiplied by
+    /// `1 + N(0, σ)` (the encoder count is not), σ given here. 0 = none (no random draws).
+    pub travel_noise: f64,
     /// Fraction of a blocked translation the encoders still count, drawn uniformly from this
     /// range (KiKS: 10–20 %).
     pub slip: (f64, f64),
@@ -33,6 +36,7 @@ impl Default for RobotParams {
             units: RobotUnits::KHEPERA_II,
             motor: MotorParams::default(),
             gain_error: [0.0, 0.0],
+            travel_noise: 0.0,
             slip: (0.1, 0.2),
         }
     }

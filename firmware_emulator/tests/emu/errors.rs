@@ -54,6 +54,7 @@ fn bad_flags_exit_2() {
         &["--clock", "sundial"],
         &["--time-scale", "0"],
         &["--odometry-error", "0.1"],
+        &["--odometry-noise", "0.7"],
     ];
     for args in cases {
         let (status, stdout, stderr) = run(args);
