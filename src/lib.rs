@@ -12,5 +12,5 @@ pub mod client;
 
 pub mod experiments;
 pub mod fastslam;
-pub mod slam;
 pub mod plot;
+pub mod slam;
