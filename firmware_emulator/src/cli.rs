@@ -330,11 +330,13 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
     if let Some(t) = truth {
         session = session.with_truth(t);
     }
-    let listener = args
+    let addr = args
         .tcp
         .as_deref()
-        .map(|a| shell::tcp::parse_addr(a).and_then(shell::tcp::listen))
-        .transpose()?;
+        .map(shell::tcp::parse_addr)
+        .transpose()
+        .map_err(|e| usage(e.to_string()))?;
+    let listener = addr.map(shell::tcp::listen).transpose()?;
     shell::install_stop_handlers()?;
     let pty = Pty::open()?;
     let link = args

@@ -55,6 +55,7 @@ fn bad_flags_exit_2() {
         &["--time-scale", "0"],
         &["--odometry-error", "0.1"],
         &["--odometry-noise", "0.7"],
+        &["--tcp", "not an address"],
     ];
     for args in cases {
         let (status, stdout, stderr) = run(args);
