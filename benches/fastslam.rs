@@ -6,6 +6,8 @@
 //! * `map_update_resample/{persistent,naive_vec}/K{k}`: the map work of one step for 100
 //!   particles, persistent tree (O(log K) per touched landmark, O(1) copy) against the naive
 //!   deep copy of a `Vec` per particle on resampling (O(K)), measured in the same run.
+//! * `map_update_one/shared_path_copy/K{k}`: one landmark update in a map shared with another
+//!   (so the root-to-leaf path is copied): the pure O(log K) cost, K up to 100,000.
 //! * `scenario/...`: Bailey's webmap and the PythonRobotics example, 100 particles, known
 //!   association, FastSLAM 1.0 and 2.0; an iteration includes the scenario's simulation, which
 //!   is cheap beside the filter (the subcommands' `wall_time_s` excludes it).
@@ -143,6 +145,30 @@ fn map_update_resample(c: &mut Criterion) {
     g.finish();
 }
 
+fn map_update_one(c: &mut Criterion) {
+    let mut g = c.benchmark_group("map_update_one");
+    g.sample_size(10)
+        .measurement_time(std::time::Duration::from_millis(1000))
+        .warm_up_time(std::time::Duration::from_millis(200));
+    for &k in &[100usize, 1000, 10_000, 100_000] {
+        let (mut map, _) = grid_map(k);
+        let mut rng = StdRng::seed_from_u64(3);
+        let keep = map.clone();
+        g.bench_with_input(
+            BenchmarkId::new("shared_path_copy", format!("K{k}")),
+            &k,
+            |b, _| {
+                b.iter(|| {
+                    // `keep` shares the tree, so every update copies its root-to-leaf path.
+                    map = keep.clone();
+                    black_box(map.update(rng.random_range(0..k), |l| l.mean.x += 1e-6))
+                })
+            },
+        );
+    }
+    g.finish();
+}
+
 fn scenarios(c: &mut Criterion) {
     let mut g = c.benchmark_group("scenario");
     g.sample_size(10)
@@ -187,5 +213,11 @@ fn scenarios(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, particle_update, map_update_resample, scenarios);
+criterion_group!(
+    benches,
+    particle_update,
+    map_update_resample,
+    map_update_one,
+    scenarios
+);
 criterion_main!(benches);

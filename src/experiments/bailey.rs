@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
@@ -298,17 +298,21 @@ pub fn run(
     let p0 = p0_from_gate(&sensor.r, 16.0);
     let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::zeros())?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x2545_f491_4f6c_dd1d);
-    let start = Instant::now();
+    let mut filter_time = Duration::ZERO;
     let mut est = Vec::with_capacity(steps.len());
     let mut nees = Vec::new();
     let mut observations = 0;
     for s in &steps {
+        let t = Instant::now();
         slam.predict(&s.control, &mut rng);
         if heading_known {
             slam.override_heading(s.truth.z);
         }
         if let Some(obs) = &s.observations {
             slam.update(obs, &mut rng);
+        }
+        filter_time += t.elapsed();
+        if let Some(obs) = &s.observations {
             observations += obs.len();
             let m = slam.mean_pose();
             let cov = slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned();
@@ -318,7 +322,7 @@ pub fn run(
         }
         est.push(slam.mean_pose());
     }
-    let wall = start.elapsed().as_secs_f64();
+    let wall = filter_time.as_secs_f64();
     let best = slam.best_map();
     let map: Vec<(usize, Vector2<f64>)> = best.iter().map(|(id, l)| (*id, l.mean)).collect();
     let report = SimReport {

@@ -99,7 +99,8 @@ pub struct SimReport {
     /// Mean position NEES (2 degrees of freedom: a consistent filter gives ≈ 2), over the steps
     /// with an invertible particle covariance.
     pub nees_mean: f64,
-    /// Wall time of the filter alone (the simulation excluded), s.
+    /// Wall time of the filter's predict and update calls alone (simulation and scoring
+    /// excluded), s.
     pub wall_time_s: f64,
     /// RMSE of dead reckoning, m.
     pub dead_reckoning_rmse_m: f64,

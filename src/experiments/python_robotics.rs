@@ -2,7 +2,7 @@
 //! specified in `shared/data/python-robotics/README.md`: 500 steps of 0.1 s, 8 landmarks
 //! observed within 20 m with their ids, noisy odometry with a yaw-rate bias.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
@@ -120,13 +120,15 @@ pub fn run_with_sensor(
     let p0 = super::p0_from_gate(&sensor.r, 16.0);
     let mut slam = FastSlam::new(motion(), sensor, opts.config(p0), Pose::zeros())?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x5bd1_e995);
-    let start = Instant::now();
+    let mut filter_time = Duration::ZERO;
     let mut est = Vec::with_capacity(steps.len());
     let mut nees = Vec::new();
     let mut observations = 0;
     for s in &steps {
+        let t = Instant::now();
         slam.predict(&s.control, &mut rng);
         slam.update(&s.observations, &mut rng);
+        filter_time += t.elapsed();
         observations += s.observations.len();
         let m = slam.mean_pose();
         let p = slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned();
@@ -135,7 +137,7 @@ pub fn run_with_sensor(
         }
         est.push(m);
     }
-    let wall = start.elapsed().as_secs_f64();
+    let wall = filter_time.as_secs_f64();
     let truth_lm: Vec<Vector2<f64>> = LANDMARKS.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
     let best = slam.best_map();
     let map: Vec<(usize, Vector2<f64>)> = best.iter().map(|(id, l)| (*id, l.mean)).collect();
