@@ -270,6 +270,22 @@ mod tests {
     }
 
     #[test]
+    fn readings_refresh_every_20_ms_of_simulated_time() {
+        // Noise makes consecutive refreshes differ; within one 20 ms period they are equal.
+        let mut f = Firmware::new(World::load("fig11").unwrap(), FirmwareConfig::default(), 8);
+        f.advance_to(41 * MS);
+        let a = f.handle_line("N");
+        f.advance_to(59 * MS);
+        assert_eq!(f.handle_line("N"), a, "same 20 ms period");
+        let mut changed = false;
+        for k in 3..20 {
+            f.advance_to(k * 20 * MS + MS);
+            changed |= f.handle_line("N") != a;
+        }
+        assert!(changed, "never refreshed");
+    }
+
+    #[test]
     fn speed_mode_e_lags_d_and_k_reports_modes() {
         let mut f = fw();
         f.handle_line("D,20,20");
