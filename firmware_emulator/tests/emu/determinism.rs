@@ -18,7 +18,7 @@ fn transcript(seed: &str, faults: Option<&str>) -> Vec<u8> {
     if let Some(f) = faults {
         args.extend(["--faults", f]);
     }
-    let emu = Emu::start(&args);
+    let emu = Emu::with_truth(&args);
     let mut c = crate::common::Client::open(&emu.link);
     let mut script = String::new();
     for i in 0..40 {
@@ -35,8 +35,22 @@ fn transcript(seed: &str, faults: Option<&str>) -> Vec<u8> {
     }
     c.send(script.as_bytes());
     let mut all = Vec::new();
+    // The truth file gets a row per handled command just before its reply is written: once all
+    // 40 rows are there, only the last bytes can still be on their way.
+    let deadline = std::time::Instant::now() + crate::common::TIMEOUT;
+    loop {
+        all.extend(c.read_some(Duration::from_millis(50)));
+        let rows = std::fs::read_to_string(emu.truth()).map_or(0, |t| t.lines().count());
+        if rows > 40 {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "only {rows} truth rows"
+        );
+    }
     let mut quiet = 0;
-    while quiet < 3 {
+    while quiet < 2 {
         let bytes = c.read_some(Duration::from_millis(300));
         if bytes.is_empty() {
             quiet += 1;
