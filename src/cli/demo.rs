@@ -187,6 +187,8 @@ pub fn run_on_emulator(
 ) -> anyhow::Result<DemoRun> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut settings = settings.clone();
+    // The demo is reproducible: the filter's seed defaults to 1 (the emulator's is --emu-seed).
+    settings.seed = Some(settings.seed.unwrap_or(1));
     if settings.plan.is_none() && matches!(world, "fig11" | "fig15") {
         settings.plan = Some(world.to_string());
     }
