@@ -185,7 +185,8 @@ pub fn run(
                    u: &SteerControl,
                    t_prev: &mut f64,
                    rng: &mut StdRng| {
-        let mut dt = t - *t_prev;
+        // A gap in the recording is bridged by at most 10 s of motion (200 predictions).
+        let mut dt = (t - *t_prev).min(10.0);
         while dt > 1e-9 {
             let step = dt.min(0.05);
             slam.predict(&SteerControl { dt: step, ..*u }, rng);

@@ -82,8 +82,8 @@ impl Config {
     /// Checks the values; the error names the bad field.
     pub fn validate(&self) -> Result<(), FastSlamError> {
         let bad = |what: &str| Err(FastSlamError::InvalidConfig(what.to_string()));
-        if self.particles == 0 || self.particles > 10_000_000 {
-            return bad("particles must be in 1..=10^7");
+        if self.particles == 0 || self.particles > 1_000_000 {
+            return bad("particles must be in 1..=10^6");
         }
         if self.new_landmark_likelihood.is_nan()
             || self.new_landmark_likelihood <= 0.0
