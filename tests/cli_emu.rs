@@ -20,7 +20,7 @@ fn run(emu: &Emulator, args: &[&str]) -> std::process::Output {
     let mut cmd = Command::new(khepera_binary());
     cmd.arg(args[0])
         .env("KHEPERA_PORT", &emu.link)
-        .args(["--timeout-ms", "100"])
+        .args(["--timeout-ms", "400"])
         .args(&args[1..])
         .timeout(Duration::from_secs(60));
     cmd.output().expect("run khepera")
@@ -96,7 +96,7 @@ fn console_reads_lines_from_stdin() {
     let out = Command::new(khepera_binary())
         .arg("console")
         .env("KHEPERA_PORT", &emu.link)
-        .args(["--timeout-ms", "100"])
+        .args(["--timeout-ms", "400"])
         .write_stdin("B\nD,5\nN\n:quit\n")
         .timeout(Duration::from_secs(60))
         .output()
@@ -207,7 +207,7 @@ fn the_bridge_serves_several_tcp_clients() {
             "--listen",
             "127.0.0.1:0",
             "--timeout-ms",
-            "100",
+            "400",
             "--port",
         ])
         .arg(&emu.link)

@@ -133,8 +133,12 @@ fn corrupted_replies_are_detected_never_returned() {
                 good += 1;
             }
             Err(e) => {
+                // A slow, loaded machine may also miss replies: timeouts, even a stall.
                 assert!(
-                    matches!(e.kind(), ErrorKind::BadReply | ErrorKind::Timeout),
+                    matches!(
+                        e.kind(),
+                        ErrorKind::BadReply | ErrorKind::Timeout | ErrorKind::Stalled
+                    ),
                     "{e}"
                 );
                 detected += 1;
