@@ -273,15 +273,16 @@ impl<M: MotionModel> FastSlam<M> {
 
     /// Normalises the log-weights (log-sum-exp); returns true if they had all underflowed.
     fn normalise(&mut self) -> bool {
+        for p in &mut self.particles {
+            if p.log_weight.is_nan() || p.log_weight == f64::INFINITY {
+                p.log_weight = f64::NEG_INFINITY;
+            }
+        }
         let lw: Vec<f64> = self.particles.iter().map(|p| p.log_weight).collect();
         let lse = log_sum_exp(&lw);
         if lse.is_finite() {
             for p in &mut self.particles {
-                p.log_weight = if p.log_weight.is_nan() {
-                    f64::NEG_INFINITY
-                } else {
-                    p.log_weight - lse
-                };
+                p.log_weight -= lse;
             }
             false
         } else {
