@@ -326,6 +326,9 @@ pub struct CompareArgs {
     /// Motion-model wheel noise per mm.
     #[arg(long, default_value_t = 0.03)]
     pub noise_per_mm: f64,
+    /// Negative evidence (landmarks not seen in front of the robot are removed).
+    #[arg(long)]
+    pub negative_evidence: bool,
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
@@ -359,6 +362,7 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                         fastslam: args.fastslam,
                         p0: args.p0,
                         noise_per_mm: args.noise_per_mm,
+                        negative_evidence: args.negative_evidence,
                     };
                     let run = run_on_emulator(
                         world,
@@ -405,8 +409,8 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
         }
     }
     let note = format!(
-        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles, FastSLAM {}, slip {}, p0 {}, wheel noise {}/mm, emulator odometry error {}.\n\n",
-        args.seeds, args.seeds, args.particles, args.fastslam, args.slip, args.p0, args.noise_per_mm, args.odometry_error
+        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles, FastSLAM {}, slip {}, p0 {}, wheel noise {}/mm, negative evidence {}, emulator odometry error {}.\n\n",
+        args.seeds, args.seeds, args.particles, args.fastslam, args.slip, args.p0, args.noise_per_mm, args.negative_evidence, args.odometry_error
     );
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("results.md"), format!("{note}{table}"))?;

@@ -84,6 +84,10 @@ pub struct SlamSettings {
     /// Wheel-travel noise of the motion model, standard deviation per mm travelled.
     #[arg(long, default_value_t = 0.03)]
     pub noise_per_mm: f64,
+    /// Negative evidence: landmarks in front of the robot that a step does not see lose existence
+    /// and are removed (off by default, as in the report's code).
+    #[arg(long)]
+    pub negative_evidence: bool,
     /// Probability per step that the robot was blocked (its body moved less than its wheels).
     #[arg(long, default_value_t = 0.1)]
     pub slip: f64,
@@ -179,6 +183,7 @@ impl SlamSettings {
             },
             new_landmark_likelihood: self.p0,
             noise_per_mm: self.noise_per_mm,
+            negative_evidence: self.negative_evidence,
             ..ControllerConfig::default()
         };
         Ok(Prepared {

@@ -22,8 +22,8 @@ use thiserror::Error;
 
 use crate::client::{Client, ClientError, ErrorKind, Transport};
 use crate::fastslam::{
-    Algorithm, Association, Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing,
-    ResampleMode, WheelTravel,
+    Algorithm, Association, Config, DiffDrive, FastSlam, Observation, PerceptualRange, Pose,
+    RangeBearing, ResampleMode, WheelTravel,
 };
 
 use super::motion::SlipDrive;
@@ -119,6 +119,10 @@ pub struct ControllerConfig {
     pub slip: f64,
     /// FastSLAM 1.0 or 2.0.
     pub algorithm: Algorithm,
+    /// Negative evidence: a landmark in front of the robot (30..55 mm, ±80°) that a step does not
+    /// observe loses one existence count and is removed below zero (the report's pseudo-code has
+    /// it, its code does not).
+    pub negative_evidence: bool,
 }
 
 impl Default for ControllerConfig {
@@ -139,6 +143,7 @@ impl Default for ControllerConfig {
             new_landmark_likelihood: 1e-3,
             slip: 0.1,
             algorithm: Algorithm::FastSlam1,
+            negative_evidence: false,
         }
     }
 }
@@ -347,6 +352,11 @@ pub fn make_filter(
         particles: cfg.particles,
         algorithm: cfg.algorithm,
         association: Association::MaximumLikelihood,
+        perceptual_range: cfg.negative_evidence.then_some(PerceptualRange {
+            min_range: 30.0,
+            max_range: 55.0,
+            half_fov: 80f64.to_radians(),
+        }),
         new_landmark_likelihood: cfg.new_landmark_likelihood,
         resample: cfg.resample,
         ..Config::default()
@@ -488,6 +498,12 @@ fn drive<T: Transport>(
                     &[Observation::new(m.range, m.bearing)],
                     &mut run.rng,
                 );
+                run.resamples += usize::from(s.resampled);
+                (s.effective_sample_size, s.resampled)
+            }
+            None if cfg.negative_evidence => {
+                // No observation: the update only applies negative evidence.
+                let s = run.slam.step(&travel, &[], &mut run.rng);
                 run.resamples += usize::from(s.resampled);
                 (s.effective_sample_size, s.resampled)
             }
