@@ -264,7 +264,14 @@ impl Run<'_> {
             ess: d.ess,
             resampled: d.resampled,
             samples: d.samples,
-            measurement: d.measurement.map(|m| (m.range, m.bearing)),
+            measurement: d.measurement.map(|m| {
+                [
+                    m.range,
+                    m.bearing,
+                    m.cov[(0, 0)].max(0.0).sqrt(),
+                    m.cov[(1, 1)].max(0.0).sqrt(),
+                ]
+            }),
         });
     }
 

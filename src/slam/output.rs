@@ -7,7 +7,8 @@
 //! * `trajectory.csv`: one row per step (row 0 = the start), the weighted-mean pose and its
 //!   standard deviations, the wheel travel commanded and measured (encoders), the effective sample
 //!   size, whether it resampled, the measurement used: header
-//!   `step,kind,left_mm,right_mm,enc_left,enc_right,x,y,heading_rad,std_x,std_y,std_heading,ess,resampled,samples,measured,range_mm,bearing_rad`.
+//!   `step,kind,left_mm,right_mm,enc_left,enc_right,x,y,heading_rad,std_x,std_y,std_heading,ess,resampled,samples,measured,range_mm,bearing_rad,range_std_mm,bearing_std_rad`
+//!   (the last two: the measurement's own standard deviations from the sensor model).
 //! * `particles.csv`: every particle after every step: `step,particle,x,y,heading_rad,weight`.
 
 use std::io::Write;
@@ -19,7 +20,7 @@ use serde::{Deserialize, Serialize};
 pub const MAP_FORMAT: &str = "khepera-slam-map/1";
 
 /// The header of `trajectory.csv`.
-pub const TRAJECTORY_HEADER: &str = "step,kind,left_mm,right_mm,enc_left,enc_right,x,y,heading_rad,std_x,std_y,std_heading,ess,resampled,samples,measured,range_mm,bearing_rad";
+pub const TRAJECTORY_HEADER: &str = "step,kind,left_mm,right_mm,enc_left,enc_right,x,y,heading_rad,std_x,std_y,std_heading,ess,resampled,samples,measured,range_mm,bearing_rad,range_std_mm,bearing_std_rad";
 
 /// One landmark in `map.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -136,19 +137,31 @@ pub struct TrajectoryRow {
     pub resampled: bool,
     /// Proximity readings averaged.
     pub samples: usize,
-    /// The measurement used `(range mm, bearing rad)`, if any.
-    pub measurement: Option<(f64, f64)>,
+    /// The measurement used `[range mm, bearing rad, range std mm, bearing std rad]`, if any.
+    pub measurement: Option<[f64; 4]>,
 }
 
 impl TrajectoryRow {
     /// The CSV line (no newline).
     pub fn to_csv(&self) -> String {
-        let (m, r, b) = match self.measurement {
-            Some((r, b)) => (1, format!("{r:.3}"), format!("{b:.5}")),
-            None => (0, String::new(), String::new()),
+        let (m, r, b, rs, bs) = match self.measurement {
+            Some([r, b, rs, bs]) => (
+                1,
+                format!("{r:.3}"),
+                format!("{b:.5}"),
+                format!("{rs:.3}"),
+                format!("{bs:.5}"),
+            ),
+            None => (
+                0,
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ),
         };
         format!(
-            "{},{},{:.4},{:.4},{},{},{:.3},{:.3},{:.5},{:.3},{:.3},{:.5},{:.2},{},{},{},{},{}",
+            "{},{},{:.4},{:.4},{},{},{:.3},{:.3},{:.5},{:.3},{:.3},{:.5},{:.2},{},{},{},{},{},{},{}",
             self.step,
             self.kind,
             self.left_mm,
@@ -166,15 +179,17 @@ impl TrajectoryRow {
             self.samples,
             m,
             r,
-            b
+            b,
+            rs,
+            bs
         )
     }
 
     /// Parses one CSV line of [`TRAJECTORY_HEADER`].
     pub fn from_csv(line: &str) -> Result<TrajectoryRow, String> {
         let f: Vec<&str> = line.trim().split(',').collect();
-        if f.len() != 18 {
-            return Err(format!("{} fields, expected 18", f.len()));
+        if f.len() != 20 {
+            return Err(format!("{} fields, expected 20", f.len()));
         }
         let num = |i: usize| {
             f[i].trim()
@@ -187,7 +202,7 @@ impl TrajectoryRow {
                 .map_err(|_| format!("field {} ({:?}) is not an integer", i + 1, f[i]))
         };
         let measurement = if int(15)? == 1 {
-            Some((num(16)?, num(17)?))
+            Some([num(16)?, num(17)?, num(18)?, num(19)?])
         } else {
             None
         };
@@ -325,13 +340,13 @@ mod tests {
                 ess: 33.5,
                 resampled: true,
                 samples: 6,
-                measurement: Some((45.5, 0.25)),
+                measurement: Some([45.5, 0.25, 1.0, 0.41888]),
             },
         ];
         for r in &rows {
             assert_eq!(&TrajectoryRow::from_csv(&r.to_csv()).unwrap(), r);
         }
-        assert!(TrajectoryRow::from_csv("1,2,3").unwrap_err().contains("18"));
+        assert!(TrajectoryRow::from_csv("1,2,3").unwrap_err().contains("20"));
         let bad = rows[1].to_csv().replace("1200", "x");
         assert!(TrajectoryRow::from_csv(&bad)
             .unwrap_err()
