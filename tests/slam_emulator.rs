@@ -288,10 +288,17 @@ fn a_recorded_session_replays_to_the_same_map() {
                 "--out",
             ])
             .arg(&out)
+            // The live run must not time out (a retry on a loaded machine is recorded and the
+            // replay, which answers at once, would not repeat it): generous timeouts.
             .args(if port.starts_with("replay:") {
                 vec![]
             } else {
-                vec!["--log".to_string(), log.display().to_string()]
+                vec![
+                    "--log".to_string(),
+                    log.display().to_string(),
+                    "--timeout-ms".to_string(),
+                    "3000".to_string(),
+                ]
             })
             .output()
             .unwrap();
