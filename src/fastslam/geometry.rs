@@ -9,13 +9,21 @@ pub type Pose = Vector3<f64>;
 
 /// Wraps an angle to `(-π, π]`.
 pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a;
+    }
     if !a.is_finite() {
         return a;
     }
-    let two_pi = std::f64::consts::TAU;
-    let mut r = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
-    if r <= -std::f64::consts::PI {
-        r += two_pi;
+    // One step covers the common case (a sum of two wrapped angles) without a division.
+    let once = if a > PI { a - TAU } else { a + TAU };
+    if once > -PI && once <= PI {
+        return once;
+    }
+    let mut r = (a + PI).rem_euclid(TAU) - PI;
+    if r <= -PI {
+        r += TAU;
     }
     r
 }
@@ -91,6 +99,10 @@ mod tests {
             (1.5 * PI, -0.5 * PI),
             (-1.5 * PI, 0.5 * PI),
             (7.0, 7.0 - 2.0 * PI),
+            (-3.0 * PI, PI),
+            (10.0 * PI + 0.1, 0.1),
+            (-10.0 * PI - 0.1, -0.1),
+            (PI + 1e-12, -PI + 1e-12),
         ];
         for (input, want) in cases {
             assert!(
