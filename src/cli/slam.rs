@@ -84,6 +84,13 @@ pub struct SlamSettings {
     /// Wheel-travel noise of the motion model, standard deviation per mm travelled.
     #[arg(long, default_value_t = 0.03)]
     pub noise_per_mm: f64,
+    /// The filter's range noise, mm, instead of the model's (the report's R: 1 mm); needs
+    /// --bearing-std-deg.
+    #[arg(long, requires = "bearing_std_deg")]
+    pub range_std_mm: Option<f64>,
+    /// The filter's bearing noise, degrees (the report's R: 24°); needs --range-std-mm.
+    #[arg(long, requires = "range_std_mm")]
+    pub bearing_std_deg: Option<f64>,
     /// Negative evidence: landmarks in front of the robot that a step does not see lose existence
     /// and are removed (off by default, as in the report's code).
     #[arg(long)]
@@ -184,6 +191,9 @@ impl SlamSettings {
             new_landmark_likelihood: self.p0,
             noise_per_mm: self.noise_per_mm,
             negative_evidence: self.negative_evidence,
+            measurement_std: self
+                .range_std_mm
+                .zip(self.bearing_std_deg.map(f64::to_radians)),
             ..ControllerConfig::default()
         };
         Ok(Prepared {

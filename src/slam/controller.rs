@@ -123,6 +123,9 @@ pub struct ControllerConfig {
     /// observe loses one existence count and is removed below zero (the report's pseudo-code has
     /// it, its code does not).
     pub negative_evidence: bool,
+    /// The filter's measurement noise `(range mm, bearing rad)` standard deviations instead of
+    /// the sensor model's nominal covariance (the report's, for the weighted and lookup models).
+    pub measurement_std: Option<(f64, f64)>,
 }
 
 impl Default for ControllerConfig {
@@ -144,6 +147,7 @@ impl Default for ControllerConfig {
             slip: 0.1,
             algorithm: Algorithm::FastSlam1,
             negative_evidence: false,
+            measurement_std: None,
         }
     }
 }
@@ -352,9 +356,18 @@ pub fn make_filter(
         drive,
         slip: cfg.slip,
     };
-    let sensor = RangeBearing {
-        r: model.nominal_covariance(),
+    let r = match cfg.measurement_std {
+        Some((sr, sb)) if sr > 0.0 && sb > 0.0 && sr.is_finite() && sb.is_finite() => {
+            RangeBearing::from_std(sr, sb).r
+        }
+        Some(bad) => {
+            return Err(ControllerError::Filter(format!(
+                "measurement standard deviations {bad:?} must be positive"
+            )))
+        }
+        None => model.nominal_covariance(),
     };
+    let sensor = RangeBearing { r };
     let config = Config {
         particles: cfg.particles,
         algorithm: cfg.algorithm,
