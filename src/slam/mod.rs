@@ -10,6 +10,7 @@
 //! likelihood), [`world`] and [`score`] (ground truth and scores).
 
 pub mod controller;
+mod link;
 pub mod motion;
 pub mod output;
 pub mod plan;

@@ -341,6 +341,33 @@ mod tests {
     }
 
     #[test]
+    fn dead_reckoning_integrates_the_encoders() {
+        // 125 pulses = 10 mm straight, then a quarter turn right (521 pulses ≈ 41.68 mm a wheel).
+        let t = traj(&[
+            (0, 0, 0.0, 0.0, 0.0),
+            (125, 125, 0.0, 0.0, 0.0),
+            (646, -396, 0.0, 0.0, 0.0),
+            (771, -271, 0.0, 0.0, 0.0),
+        ]);
+        let p = dead_reckoning(&t, &RobotUnits::KHEPERA_II);
+        let turn: f64 = -2.0 * 521.0 * 0.08 / 53.0;
+        let want = [
+            (0.0, 0.0, 0.0),
+            (10.0, 0.0, 0.0),
+            (10.0, 0.0, turn),
+            (10.0 + 10.0 * turn.cos(), 10.0 * turn.sin(), turn),
+        ];
+        for (got, want) in p.iter().zip(want) {
+            assert!(
+                (got.0 - want.0).abs() < 1e-9
+                    && (got.1 - want.1).abs() < 1e-9
+                    && (got.2 - want.2).abs() < 1e-9,
+                "{got:?} vs {want:?}"
+            );
+        }
+    }
+
+    #[test]
     fn truth_header_variants() {
         let a =
             parse_truth("time_s,x,y,heading_rad,left,right\n0,1,2,0.5,0,0\n0.1,1,2,0.5,10,12\n")
