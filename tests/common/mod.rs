@@ -50,6 +50,10 @@ pub fn emulator_binary() -> PathBuf {
                 if dir.file_name().is_some_and(|n| n == "release") {
                     build.arg("--release");
                 }
+                // The same target directory as this test binary (it may be a --target-dir).
+                if let Some(target) = dir.parent() {
+                    build.arg("--target-dir").arg(target);
+                }
                 let status = build.status().expect("run cargo build for khepera-emu");
                 assert!(status.success(), "building khepera-emu failed");
             }
