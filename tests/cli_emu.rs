@@ -160,9 +160,9 @@ fn conformance_safe_json_passes_on_the_emulator() {
 
 #[test]
 fn conformance_exits_non_zero_when_a_check_fails() {
-    // Garbled digits make well-formed wrong replies: exact vectors then fail every run.
+    // A robot that reboots on every command answers with its banner: every check fails fast.
     let emu = Emulator::start(Options {
-        faults: Some("garble=0.2".into()),
+        faults: Some("restart=1".into()),
         ..Options::default()
     });
     let out = run(&emu, &["conformance", "--safe", "--retries", "0"]);

@@ -123,13 +123,15 @@ fn play_exchange<T: Transport>(client: &mut Client<T>, steps: &[Step]) -> Result
         match step {
             Step::Send(bytes) => client.send_bytes(bytes).map_err(err)?,
             Step::Expect(expect) => {
-                let timeout = if expect.after_any_lines {
-                    tool_timeout
-                } else {
-                    line_timeout
-                };
                 let mut skipped = 0;
                 loop {
+                    // Multi-line output may take a while to start; once it flows, each line
+                    // comes within an ordinary line timeout.
+                    let timeout = if expect.after_any_lines && skipped == 0 {
+                        tool_timeout
+                    } else {
+                        line_timeout
+                    };
                     let line = match client.read_line(timeout).map_err(err)? {
                         None => return Err(format!("expected {expect}, got nothing")),
                         Some(Err(e)) => format!("<{e}>"),
