@@ -23,6 +23,8 @@ use super::transport::Transport;
 
 /// Most TCP clients served at once.
 pub const MAX_CLIENTS: usize = 16;
+/// A TCP client that sends nothing for this long is disconnected.
+pub const IDLE_TIMEOUT: Duration = Duration::from_secs(600);
 
 struct Request {
     line: String,
@@ -52,6 +54,7 @@ fn serve_connection(stream: TcpStream, requests: Sender<Request>, active: Arc<At
         .unwrap_or_default();
     log::info!("bridge: {peer} connected");
     let result = (|| -> io::Result<()> {
+        stream.set_read_timeout(Some(IDLE_TIMEOUT))?;
         let mut reader = stream.try_clone()?;
         let mut writer = stream;
         let mut decoder = LineDecoder::default();
