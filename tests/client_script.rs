@@ -392,3 +392,28 @@ fn a_leftover_duplicate_is_not_the_next_answer() {
     assert_eq!(c.read_position().expect("first").left, 1);
     assert_eq!(c.read_position().expect("second").left, 2);
 }
+
+/// `stop_on_drop` sends D,0,0 when the borrow ends, also when the motion failed with `?`.
+#[test]
+fn stop_on_drop_stops_the_robot_even_after_an_error() {
+    let script = ScriptTransport::new()
+        .reply("D,10,10", "d")
+        .on("N", Reaction::Reply(b"n,\xff\r\n".to_vec()))
+        .reply("D,0,0", "d");
+    let mut c = Client::new(
+        script,
+        ClientConfig {
+            retries: 0,
+            ..config()
+        },
+    )
+    .expect("client");
+    let motion = |c: &mut Client<ScriptTransport>| -> Result<(), ClientError> {
+        let mut robot = c.stop_on_drop();
+        robot.set_speed(10, 10)?;
+        robot.read_proximity()?;
+        Ok(())
+    };
+    assert_eq!(motion(&mut c).unwrap_err().kind(), ErrorKind::BadReply);
+    assert_eq!(c.transport_mut().sent(), ["D,10,10", "N", "D,0,0"]);
+}

@@ -51,6 +51,6 @@ pub use idempotency::{idempotency, Idempotency};
 pub use log::{LoggingTransport, ReplayTransport};
 pub use script::{Reaction, ScriptTransport};
 pub use serial::{open_port, open_serial, OpenError, SerialTransport};
-pub use sync::{Client, RawLine, MAX_REPLY_LINES};
+pub use sync::{Client, RawLine, StopOnDrop, MAX_REPLY_LINES};
 pub use transport::Transport;
 pub use typed::{MotionStatus, Version, Wheels};

@@ -548,3 +548,38 @@ fn line_result(judged: Line, line: &str) -> Result<Response> {
         }),
     }
 }
+
+/// A client borrowed for a motion: when it goes out of scope, on success, on `?` or on a panic
+/// unwinding, it sends the stop `D,0,0` (see [`Client::stop`]). Derefs to the client.
+#[derive(Debug)]
+pub struct StopOnDrop<'a, T: Transport> {
+    client: &'a mut Client<T>,
+}
+
+impl<T: Transport> Client<T> {
+    /// Borrows the client so that the robot is stopped when the borrow ends, whatever happens.
+    pub fn stop_on_drop(&mut self) -> StopOnDrop<'_, T> {
+        StopOnDrop { client: self }
+    }
+}
+
+impl<T: Transport> std::ops::Deref for StopOnDrop<'_, T> {
+    type Target = Client<T>;
+    fn deref(&self) -> &Client<T> {
+        self.client
+    }
+}
+
+impl<T: Transport> std::ops::DerefMut for StopOnDrop<'_, T> {
+    fn deref_mut(&mut self) -> &mut Client<T> {
+        self.client
+    }
+}
+
+impl<T: Transport> Drop for StopOnDrop<'_, T> {
+    fn drop(&mut self) {
+        if let Err(e) = self.client.stop() {
+            log::error!("could not stop the robot: {e}");
+        }
+    }
+}
