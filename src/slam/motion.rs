@@ -50,8 +50,14 @@ impl MotionModel for SlipDrive {
         self.drive.jacobian_pose(pose, u)
     }
 
+    /// The wheel noise plus the blocked hypothesis as along-track variance (for FastSLAM 2.0's
+    /// Gaussian proposal): the translation `d` is cut by `1 − f`, `f` = 0 or uniform, so
+    /// `E[(d − f d)²] = (1/2 + 1/6) d²` with probability `slip`.
     fn process_noise(&self, pose: &Pose, u: &WheelTravel) -> Matrix3<f64> {
-        self.drive.process_noise(pose, u)
+        let d = 0.5 * (u.left + u.right);
+        let phi = pose.z + 0.5 * (u.right - u.left) / self.drive.wheel_base;
+        let v = nalgebra::Vector3::new(phi.cos(), phi.sin(), 0.0);
+        self.drive.process_noise(pose, u) + v * v.transpose() * (self.slip * (2.0 / 3.0) * d * d)
     }
 }
 
@@ -85,6 +91,12 @@ mod tests {
             assert!((frac - want).abs() < 0.03, "slip {slip}: {frac}");
             assert!((m.predict(&start, &u).x - 10.0).abs() < 1e-12);
         }
+        // The proposal's along-track variance grows with the slip probability.
+        let blocked = SlipDrive { drive, slip: 0.3 }.process_noise(&start, &u);
+        assert!(
+            (blocked[(0, 0)] - 0.3 * 2.0 / 3.0 * 100.0).abs() < 1e-9
+                && blocked[(1, 1)].abs() < 1e-9
+        );
         // A turn keeps its rotation when blocked.
         let m = SlipDrive { drive, slip: 1.0 };
         let turn = WheelTravel {
