@@ -38,6 +38,7 @@ mod engine;
 mod error;
 mod idempotency;
 pub mod log;
+mod pipeline;
 mod script;
 mod serial;
 mod sync;
