@@ -331,3 +331,31 @@ fn late_replies_are_not_taken_for_other_commands() {
         "no reply was delayed: the test proved nothing ({resent} sends)"
     );
 }
+
+#[test]
+fn the_bridge_is_transparent_to_the_conformance_suite() {
+    let emu = Emulator::start(Options::default());
+    let mut serial = connect(&emu, fast());
+    let (listener, handle) =
+        khepera::client::bridge::bind("127.0.0.1:0".parse().expect("addr")).expect("bind");
+    let addr = handle.addr;
+    let server = {
+        let handle = handle.clone();
+        std::thread::spawn(move || khepera::client::bridge::serve(&mut serial, listener, &handle))
+    };
+    let stream = std::net::TcpStream::connect(addr).expect("connect");
+    let mut robot = Client::new(stream, fast()).expect("client over TCP");
+    let results = conformance::run(&mut robot, &conformance::Options::default(), |_| {});
+    let failed: Vec<String> = results
+        .iter()
+        .filter(|r| !r.passed)
+        .map(|r| r.line())
+        .collect();
+    assert!(results.len() > 50);
+    assert!(failed.is_empty(), "through the bridge:\n{failed:#?}");
+    handle.stop();
+    server
+        .join()
+        .expect("bridge thread")
+        .expect("bridge result");
+}

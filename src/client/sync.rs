@@ -182,6 +182,11 @@ impl<T: Transport> Client<T> {
     /// Reads lines until `first` passes without any, or until the line has been quiet for the
     /// quiet period after the last one; bounded in time and in lines.
     fn collect(&mut self, first: Duration) -> io::Result<Vec<RawLine>> {
+        self.collect_at_most(first, MAX_REPLY_LINES)
+    }
+
+    /// [`Client::collect`], returning as soon as `limit` lines have come.
+    fn collect_at_most(&mut self, first: Duration, limit: usize) -> io::Result<Vec<RawLine>> {
         let quiet = self.engine.config.quiet_period();
         let start = Instant::now();
         let end = start + first + self.engine.config.drain_limit;
@@ -189,7 +194,7 @@ impl<T: Transport> Client<T> {
         let mut lines = Vec::new();
         loop {
             let now = Instant::now();
-            if now >= deadline || now >= end || lines.len() >= MAX_REPLY_LINES {
+            if now >= deadline || now >= end || lines.len() >= limit {
                 break;
             }
             let n = self
@@ -225,7 +230,12 @@ impl<T: Transport> Client<T> {
         self.drain().map_err(io_err)?;
         self.engine.banner = None;
         self.transport.send(&bytes).map_err(io_err)?;
-        let first = self.engine.config.tool_timeout;
+        // After `serial` the robot talks at the new rate at once: only a short wait for whatever
+        // it prints at the old one.
+        let first = match tool {
+            Tool::Serial(_) => self.engine.config.quiet_period(),
+            _ => self.engine.config.tool_timeout,
+        };
         let lines = self.collect(first).map_err(io_err)?;
         if let Tool::Serial(baud) = tool {
             self.transport.set_baud_rate(*baud).map_err(io_err)?;
@@ -248,21 +258,35 @@ impl<T: Transport> Client<T> {
             .collect())
     }
 
-    /// Sends `line` verbatim (plus the terminator) and returns every line that comes back until
-    /// the link is quiet: for consoles and for checking how the robot answers malformed input.
-    /// No check, no retry; an empty vector means nothing came back.
+    /// Sends `line` verbatim (plus the terminator) and returns what comes back: for consoles and
+    /// for checking how the robot answers malformed input. A line that starts with a lower-case
+    /// letter may be a tool word (multi-line output: lines are collected until the link is
+    /// quiet); any other line gets one reply line from the firmware, so the first one ends the
+    /// wait. No check, no retry; an empty vector means nothing came back in time.
     pub fn raw(&mut self, line: &[u8]) -> Result<Vec<RawLine>> {
         let name = String::from_utf8_lossy(line).into_owned();
         let io_err = |source| ClientError::Io {
             command: name.clone(),
             source,
         };
-        self.drain().map_err(io_err)?;
+        if std::mem::take(&mut self.engine.dirty) {
+            self.drain().map_err(io_err)?;
+        }
+        self.engine.drained();
         let mut bytes = line.to_vec();
         bytes.extend_from_slice(self.engine.config.eol.as_bytes());
         self.transport.send(&bytes).map_err(io_err)?;
         let first = self.engine.config.timeout_for(&Command::ReadProximity);
-        self.collect(first).map_err(io_err)
+        let limit = if line.first().is_some_and(u8::is_ascii_lowercase) {
+            MAX_REPLY_LINES
+        } else {
+            1
+        };
+        let lines = self.collect_at_most(first, limit).map_err(io_err)?;
+        if lines.is_empty() {
+            self.engine.dirty = true;
+        }
+        Ok(lines)
     }
 
     /// Sends bytes verbatim (no terminator added) and collects the lines that come back, like
