@@ -214,3 +214,96 @@ fn bad_observations_are_ignored_and_clouds_can_be_drained() {
     assert_eq!(slam.take_clouds().len(), 2);
     assert!(slam.clouds().is_empty());
 }
+
+#[test]
+fn khepera_like_run_maps_its_landmarks() {
+    use khepera::fastslam::{
+        wrap_angle, DiffDrive, MotionModel, Observation, PerceptualRange, WheelTravel,
+    };
+    use rand::RngExt;
+    // A Khepera-sized run in mm: a 53 mm wheel base, 10 mm steps along a square with 90° turns
+    // in place, four posts observed within 80 mm and ±80° (unknown association, existence
+    // counters on); the map must end with exactly the four posts near their true places.
+    let posts = [(150.0, 20.0), (280.0, 150.0), (150.0, 280.0), (20.0, 150.0)];
+    let truth_model = DiffDrive {
+        wheel_base: 53.0,
+        noise_per_mm: 0.0,
+        noise_floor_mm: 0.0,
+    };
+    let motion = DiffDrive {
+        wheel_base: 53.0,
+        noise_per_mm: 0.03,
+        noise_floor_mm: 0.05,
+    };
+    let sensor = RangeBearing::from_std(2.0, 3f64.to_radians());
+    let half_fov = 80f64.to_radians();
+    let config = Config {
+        particles: 50,
+        association: Association::MaximumLikelihood,
+        new_landmark_likelihood: 1e-4,
+        perceptual_range: Some(PerceptualRange {
+            min_range: 10.0,
+            max_range: 70.0,
+            half_fov: 1.2,
+        }),
+        keep_clouds: true,
+        ..Config::default()
+    };
+    let start = Pose::new(60.0, 60.0, 0.0);
+    let mut slam = FastSlam::new(motion, sensor, config, start).unwrap();
+    let mut rng = StdRng::seed_from_u64(17);
+    let mut truth = start;
+    let quarter = 53.0 * std::f64::consts::FRAC_PI_4;
+    let mut plan = Vec::new();
+    for _ in 0..4 {
+        plan.extend(std::iter::repeat_n(
+            WheelTravel {
+                left: 10.0,
+                right: 10.0,
+            },
+            18,
+        ));
+        plan.extend(std::iter::repeat_n(
+            WheelTravel {
+                left: -quarter / 5.0,
+                right: quarter / 5.0,
+            },
+            5,
+        ));
+    }
+    for u in &plan {
+        truth = truth_model.predict(&truth, u);
+        let odo = WheelTravel {
+            left: u.left * (1.0 + 0.02 * (rng.random::<f64>() - 0.5)),
+            right: u.right * (1.0 + 0.02 * (rng.random::<f64>() - 0.5)),
+        };
+        let obs: Vec<Observation> = posts
+            .iter()
+            .filter_map(|&(x, y)| {
+                let (dx, dy) = (x - truth.x, y - truth.y);
+                let (r, b) = (
+                    (dx * dx + dy * dy).sqrt(),
+                    wrap_angle(dy.atan2(dx) - truth.z),
+                );
+                (r <= 80.0 && b.abs() <= half_fov)
+                    .then(|| Observation::new(r + rng.random_range(-1.0..1.0), b))
+            })
+            .collect();
+        slam.step(&odo, &obs, &mut rng);
+    }
+    let map = slam.merged_map(3);
+    assert_eq!(map.len(), 4, "{map:?}");
+    for (_, l) in &map {
+        let near = posts
+            .iter()
+            .map(|&(x, y)| ((l.mean.x - x).powi(2) + (l.mean.y - y).powi(2)).sqrt())
+            .fold(f64::MAX, f64::min);
+        assert!(
+            near < 15.0,
+            "landmark {:?} is {near} mm from every post",
+            l.mean
+        );
+    }
+    assert!((slam.mean_pose().xy() - truth.xy()).norm() < 15.0);
+    assert_eq!(slam.clouds().len(), plan.len());
+}
