@@ -20,6 +20,8 @@ use super::slam::{drive, interrupt_flag, load_truth, ModelArg, ResampleArg, Slam
 
 /// How long the emulator may take to print its pty path.
 const START_TIMEOUT: Duration = Duration::from_secs(20);
+/// How long a stopped emulator gets to remove its link and exit before it is killed.
+const STOP_GRACE: Duration = Duration::from_secs(2);
 
 /// `khepera demo`.
 #[derive(Debug, clap::Args)]
@@ -155,8 +157,20 @@ impl Emulator {
         Ok(emu)
     }
 
-    /// Kills it and waits for it.
+    /// Asks it to exit (SIGTERM, so that it removes its link), kills it if it has not exited
+    /// within [`STOP_GRACE`], and waits for it.
     pub fn stop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let pid = nix::unistd::Pid::from_raw(self.child.id() as i32);
+            let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
+            let deadline = std::time::Instant::now() + STOP_GRACE;
+            while std::time::Instant::now() < deadline {
+                if let Ok(Some(_)) = self.child.try_wait() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
