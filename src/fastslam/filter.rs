@@ -210,8 +210,9 @@ impl<M: MotionModel> FastSlam<M> {
 
     /// Incorporates one scan's observations (possibly none: a scan that saw nothing still gives
     /// negative evidence), normalises the weights and resamples per the configured mode.
-    /// Observations with a non-finite value or a negative range are ignored; with known
-    /// association, observations without an id are ignored.
+    /// Observations with a non-finite value, a negative range or an own covariance that is not
+    /// positive definite are ignored; with known association, observations without an id are
+    /// ignored. An observation's own covariance replaces `R` for it throughout.
     pub fn update<R: Rng + ?Sized>(
         &mut self,
         observations: &[Observation],
@@ -220,7 +221,7 @@ impl<M: MotionModel> FastSlam<M> {
         let obs: Vec<Observation> = observations
             .iter()
             .copied()
-            .filter(|o| o.z.iter().all(|v| v.is_finite()) && o.z.x >= 0.0)
+            .filter(Observation::is_valid)
             .collect();
         let mut particles = std::mem::take(&mut self.particles);
         for p in &mut particles {
@@ -303,7 +304,7 @@ impl<M: MotionModel> FastSlam<M> {
         pose_cov: &Matrix3<f64>,
         o: &Observation,
     ) -> Match {
-        let r = self.sensor.r;
+        let r = o.covariance_or(&self.sensor.r);
         let score = |id: usize, lm: &Landmark| -> Option<Scored> {
             let pred = self.sensor.predict(mean, &lm.mean)?;
             let v = RangeBearing::innovation(&o.z, &pred.z);
@@ -371,7 +372,7 @@ impl<M: MotionModel> FastSlam<M> {
         let mean = self.sensor.inverse(pose, &o.z);
         let pred = self.sensor.predict(pose, &mean)?;
         let g_inv = pred.h_m.try_inverse()?;
-        let cov = g_inv * self.sensor.r * g_inv.transpose();
+        let cov = g_inv * o.covariance_or(&self.sensor.r) * g_inv.transpose();
         Some(Landmark {
             mean,
             cov: symmetric(&cov),
@@ -390,7 +391,7 @@ impl<M: MotionModel> FastSlam<M> {
 
     /// Standard EKF update of one landmark seen from a known pose.
     fn ekf_update(&self, map: &mut LandmarkMap, id: usize, pose: &Pose, o: &Observation) {
-        let r = self.sensor.r;
+        let r = o.covariance_or(&self.sensor.r);
         let sensor = self.sensor;
         map.update(id, |lm| {
             let Some(pred) = sensor.predict(pose, &lm.mean) else {
@@ -529,3 +530,7 @@ fn symmetric(m: &Matrix2<f64>) -> Matrix2<f64> {
 fn symmetric3(m: &Matrix3<f64>) -> Matrix3<f64> {
     (m + m.transpose()) * 0.5
 }
+
+#[cfg(test)]
+#[path = "filter_tests.rs"]
+mod tests;

@@ -11,6 +11,11 @@ pub struct Observation {
     pub z: Vector2<f64>,
     /// The landmark's identity when the data association is known (simulators), else `None`.
     pub id: Option<usize>,
+    /// This observation's own measurement covariance over `(range, bearing)`, used instead of
+    /// the sensor's `R` everywhere (association, EKF update, new landmark, FastSLAM 2.0 proposal,
+    /// weight); `None` uses `R`. One that is not finite and positive definite makes the filter
+    /// ignore the observation.
+    pub cov: Option<Matrix2<f64>>,
 }
 
 impl Observation {
@@ -19,6 +24,7 @@ impl Observation {
         Self {
             z: Vector2::new(range, bearing),
             id: None,
+            cov: None,
         }
     }
 
@@ -27,7 +33,34 @@ impl Observation {
         Self {
             z: Vector2::new(range, bearing),
             id: Some(id),
+            cov: None,
         }
+    }
+
+    /// The same observation with its own measurement covariance `cov` over `(range, bearing)`
+    /// (e.g. a sensor model's posterior), used by the filter instead of the sensor's `R`.
+    pub fn with_covariance(self, cov: Matrix2<f64>) -> Self {
+        Self {
+            cov: Some(cov),
+            ..self
+        }
+    }
+
+    /// The covariance the filter uses for this observation: its own, else the sensor's `r`.
+    pub fn covariance_or(&self, r: &Matrix2<f64>) -> Matrix2<f64> {
+        self.cov.unwrap_or(*r)
+    }
+
+    /// Whether the observation's values (and its covariance, when it has one) are usable: finite,
+    /// a non-negative range, a covariance symmetric within rounding and positive definite.
+    pub fn is_valid(&self) -> bool {
+        let values_ok = self.z.iter().all(|v| v.is_finite()) && self.z.x >= 0.0;
+        values_ok
+            && self.cov.is_none_or(|c| {
+                c.iter().all(|v| v.is_finite())
+                    && (c[(0, 1)] - c[(1, 0)]).abs() <= 1e-9 * (c[(0, 0)].abs() + c[(1, 1)].abs())
+                    && c.cholesky().is_some()
+            })
     }
 }
 
