@@ -22,7 +22,7 @@ pub mod victoria_park;
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
     /// A data file could not be read.
-    #[error("cannot read {path}: {source} (pass --data DIR pointing at the data set)")]
+    #[error("cannot read {path} (pass --data DIR pointing at the data set)")]
     Read {
         /// The file.
         path: PathBuf,
