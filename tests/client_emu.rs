@@ -204,8 +204,11 @@ fn reconnect_reopens_the_link_after_the_robot_comes_back() {
             ..Options::default()
         })
     });
-    // The read fails on the dead link, reopens the link when the new emulator publishes it, and
-    // is retried (H is idempotent): the fresh robot's counters are zero.
+    // The read fails on the dead link and reopens the link when the new emulator publishes it.
+    // The new robot greets with its banner: that is a restart (its counters are zero again), and
+    // it is reported as such rather than hidden by the retry.
+    let err = robot.read_position().unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::Restarted, "{err}");
     let h = robot.read_position().expect("H after reconnect");
     assert_eq!((h.left, h.right), (0, 0));
     drop(second.join().expect("second emulator"));

@@ -417,3 +417,43 @@ fn stop_on_drop_stops_the_robot_even_after_an_error() {
     assert_eq!(motion(&mut c).unwrap_err().kind(), ErrorKind::BadReply);
     assert_eq!(c.transport_mut().sent(), ["D,10,10", "N", "D,0,0"]);
 }
+
+/// With `reconnect`, a cable glitch is retried transparently, a reboot behind it is reported.
+#[test]
+fn reconnect_retries_a_glitch_and_reports_a_reboot() {
+    let banner: &[u8] = b"ROM of minirobot KII\r\nSerial Communication Protocol\r\n";
+    let cases: &[(&str, &[u8], &[ErrorKind])] = &[
+        ("cable glitch", b"", &[]),
+        ("reboot", banner, &[ErrorKind::Restarted]),
+    ];
+    for (name, greeting, errors) in cases {
+        let script = ScriptTransport::new()
+            .on("H", Reaction::Unplug)
+            .reply("H", "h,3,3")
+            .reconnectable(greeting);
+        let mut c = Client::new(
+            script,
+            ClientConfig {
+                reconnect: true,
+                ..config()
+            },
+        )
+        .expect("client");
+        let mut got = Vec::new();
+        let value = loop {
+            match c.read_position() {
+                Ok(h) => break h,
+                Err(e) if got.len() < 3 => got.push(e.kind()),
+                Err(e) => panic!("{name}: {e}"),
+            }
+        };
+        assert_eq!(&got, errors, "{name}");
+        assert_eq!((value.left, value.right), (3, 3), "{name}");
+    }
+    // Without `reconnect` the same glitch is an I/O error.
+    let script = ScriptTransport::new()
+        .on("H", Reaction::Unplug)
+        .reconnectable(b"");
+    let mut c = client(script);
+    assert_eq!(c.read_position().unwrap_err().kind(), ErrorKind::Io);
+}

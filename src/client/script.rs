@@ -40,6 +40,7 @@ pub struct ScriptTransport {
     partial: Vec<u8>,
     sent: Vec<String>,
     unplugged: bool,
+    on_reconnect: Option<Vec<u8>>,
 }
 
 impl ScriptTransport {
@@ -63,6 +64,13 @@ impl ScriptTransport {
     /// Adds a step whose reaction is the reply line `reply` (CR LF appended).
     pub fn reply(self, line: &str, reply: &str) -> ScriptTransport {
         self.on(line, Reaction::line(reply))
+    }
+
+    /// Lets [`Transport::reconnect`] plug the link back in after an [`Reaction::Unplug`]; the
+    /// robot then greets with `greeting` (empty for a cable glitch, a banner for a reboot).
+    pub fn reconnectable(mut self, greeting: &[u8]) -> ScriptTransport {
+        self.on_reconnect = Some(greeting.to_vec());
+        self
     }
 
     /// Every non-empty line sent so far.
@@ -119,6 +127,20 @@ impl Transport for ScriptTransport {
             }
         }
         Ok(())
+    }
+
+    fn reconnect(&mut self) -> io::Result<()> {
+        match &self.on_reconnect {
+            Some(greeting) => {
+                self.unplugged = false;
+                self.input.extend(greeting.iter().copied());
+                Ok(())
+            }
+            None => Err(io::Error::new(
+                io::ErrorKind::Unsupported,
+                "this script cannot reconnect",
+            )),
+        }
     }
 
     fn recv(&mut self, buf: &mut [u8], _timeout: Duration) -> io::Result<usize> {

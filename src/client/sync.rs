@@ -113,7 +113,14 @@ impl<T: Transport> Client<T> {
         match self.transport.reconnect() {
             Ok(()) => {
                 log::warn!("link reopened after an I/O error");
-                let ok = self.flush().is_ok();
+                // Unlike the flush on open, a banner here is news: the robot restarted while the
+                // link was down (it stays pending and is reported as `Restarted`).
+                let eol = self.engine.config.eol.as_bytes().to_vec();
+                let ok = self
+                    .transport
+                    .send(&eol)
+                    .and_then(|()| self.drain())
+                    .is_ok();
                 self.engine.silent = 0;
                 ok
             }
