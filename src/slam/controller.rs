@@ -70,6 +70,11 @@ pub struct ControllerConfig {
     /// The filter's measurement noise `(range mm, bearing rad)` standard deviations instead of
     /// the sensor model's nominal covariance (the report's, for the weighted and lookup models).
     pub measurement_std: Option<(f64, f64)>,
+    /// Give the filter each likelihood-model measurement's own covariance, floored by the
+    /// filter's `R` ([`Measurement::covariance_at_least`]), instead of `R` itself; the report's
+    /// models always use `R`. Off by default: measured over 10 seeds it gave better maps but a
+    /// slightly worse pose on fig15 with drift (see readme-slam.md).
+    pub observation_covariance: bool,
 }
 
 impl Default for ControllerConfig {
@@ -92,6 +97,7 @@ impl Default for ControllerConfig {
             algorithm: Algorithm::FastSlam1,
             negative_evidence: false,
             measurement_std: None,
+            observation_covariance: false,
         }
     }
 }
@@ -457,11 +463,15 @@ fn drive<T: Transport>(
         let measurement = run.model.convert(&reading);
         let info = match measurement {
             Some(m) => {
-                let s = run.slam.step(
-                    &travel,
-                    &[Observation::new(m.range, m.bearing)],
-                    &mut run.rng,
-                );
+                // Optionally the likelihood model's own covariance, floored by the filter's R
+                // (never more confident than that); the report's models use R itself.
+                let obs = Observation::new(m.range, m.bearing);
+                let obs = if cfg.observation_covariance && run.model.has_own_covariance() {
+                    obs.with_covariance(m.covariance_at_least(&run.slam.sensor().r))
+                } else {
+                    obs
+                };
+                let s = run.slam.step(&travel, &[obs], &mut run.rng);
                 run.resamples += usize::from(s.resampled);
                 (s.effective_sample_size, s.resampled)
             }

@@ -77,8 +77,9 @@ pub struct LikelihoodModel {
     /// Hypotheses within this log-likelihood of the best one form the measurement's posterior.
     pub basin: f64,
     /// Measurements whose own standard deviations exceed these `(range mm, bearing rad)` are
-    /// dropped: the filter weighs every measurement with the nominal covariance, so one much less
-    /// certain than that would be over-trusted (`None` keeps all).
+    /// dropped: with the filter's fixed nominal covariance one much less certain than that would
+    /// be over-trusted, and even weighed with its own covariance keeping them measured worse
+    /// (fig15 with drift, 10 seeds; readme-slam.md). `None` keeps all.
     pub max_std: Option<(f64, f64)>,
     max_range: f64,
 }

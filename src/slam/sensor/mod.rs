@@ -77,6 +77,32 @@ fn ser_matrix2<S: serde::Serializer>(m: &Matrix2<f64>, s: S) -> Result<S::Ok, S:
 }
 
 impl Measurement {
+    /// The measurement's covariance made at least as large as `floor` in every direction: in the
+    /// frame where `floor` is the identity, every eigenvalue of the covariance below 1 is raised
+    /// to 1 (the smallest such change along the eigenvectors). The result is `⪰ cov` and
+    /// `⪰ floor`, so the filter is never more confident than the floor. A covariance that is not
+    /// finite gives `floor`; a `floor` that is not positive definite is returned unchanged (the
+    /// filter rejects it).
+    pub fn covariance_at_least(&self, floor: &Matrix2<f64>) -> Matrix2<f64> {
+        let Some(ch) = floor.cholesky() else {
+            return *floor;
+        };
+        let l = ch.l();
+        let Some(l_inv) = l.try_inverse() else {
+            return *floor;
+        };
+        if !self.cov.iter().all(|v| v.is_finite()) {
+            return *floor;
+        }
+        let w = l_inv * self.cov * l_inv.transpose();
+        let mut eig = nalgebra::SymmetricEigen::new((w + w.transpose()) * 0.5);
+        for v in eig.eigenvalues.iter_mut() {
+            *v = v.max(1.0);
+        }
+        let c = l * eig.recompose() * l.transpose();
+        (c + c.transpose()) * 0.5
+    }
+
     /// The landmark position in the robot frame `(ahead, lateral)`, mm.
     pub fn robot_frame(&self) -> (f64, f64) {
         (
@@ -133,6 +159,12 @@ impl SensorModel {
         }
     }
 
+    /// Whether the model's measurements carry their own covariance for the filter (the
+    /// likelihood model); the report's models are weighed with the fixed `R`.
+    pub fn has_own_covariance(&self) -> bool {
+        matches!(self, SensorModel::Likelihood(_))
+    }
+
     /// The farthest landmark this model reports, mm from the robot's centre (for negative evidence).
     pub fn max_range(&self) -> f64 {
         match self {
@@ -162,5 +194,53 @@ mod tests {
         assert!(SensorModel::Weighted(Weighted::report())
             .convert(&empty)
             .is_none());
+    }
+
+    fn measurement(cov: Matrix2<f64>) -> Measurement {
+        Measurement {
+            range: 40.0,
+            bearing: 0.1,
+            cov,
+        }
+    }
+
+    #[test]
+    fn covariance_floor_table() {
+        let floor = Matrix2::new(25.0, 0.0, 0.0, 0.03);
+        // (the measurement's covariance, the expected floored one)
+        let cases = [
+            (Matrix2::new(4.0, 0.0, 0.0, 0.001), floor),
+            (
+                Matrix2::new(100.0, 0.0, 0.0, 0.5),
+                Matrix2::new(100.0, 0.0, 0.0, 0.5),
+            ),
+            (
+                Matrix2::new(100.0, 0.0, 0.0, 0.001),
+                Matrix2::new(100.0, 0.0, 0.0, 0.03),
+            ),
+            (Matrix2::new(f64::NAN, 0.0, 0.0, 1.0), floor),
+        ];
+        for (cov, want) in cases {
+            let got = measurement(cov).covariance_at_least(&floor);
+            assert!((got - want).norm() < 1e-9, "{cov:?} -> {got:?}");
+        }
+    }
+
+    #[test]
+    fn covariance_floor_dominates_both() {
+        let floor = Matrix2::new(25.0, 0.0, 0.0, 0.03);
+        let covs = [
+            Matrix2::new(50.0, 0.9, 0.9, 0.02),
+            Matrix2::new(10.0, -0.4, -0.4, 0.05),
+            Matrix2::new(400.0, 3.0, 3.0, 0.2),
+        ];
+        for cov in covs {
+            let got = measurement(cov).covariance_at_least(&floor);
+            for other in [cov, floor] {
+                let d = nalgebra::SymmetricEigen::new(got - other).eigenvalues;
+                assert!(d.min() > -1e-9, "{cov:?} -> {got:?} not ⪰ {other:?}");
+            }
+            assert!(got.cholesky().is_some());
+        }
     }
 }
