@@ -45,7 +45,8 @@ fn f(score: &serde_json::Value, key: &str) -> f64 {
 /// (world, seed (filter and emulator), extra flags, max pose RMSE mm, max landmark error mm, max
 /// false landmarks). Measured with these seeds: fig11 weighted with the default 1 % odometry error
 /// 26.0 mm (dead reckoning 27.0), 2.8 mm, 1 false; fig15 likelihood on an exact robot 30.1 mm,
-/// 10.2 mm, 1 false; fig15 lookup on an exact robot (seed 2) 18.4 mm, 7.6 mm, 0 false. Bounds ≈
+/// 10.2 mm, 1 false; fig15 lookup on an exact robot (seed 2) 18.4 mm, 7.6 mm, 0 false; fig11
+/// likelihood with each measurement's own covariance 14.8 mm, 5.6 mm, 0 false. Bounds ≈
 /// 1.5 × those. Runs differ a lot from seed to seed (the README's table gives means over three);
 /// on fig15 about one run in three misses one of the bars, so these seeds are ones that find all.
 type Case = (
@@ -56,7 +57,7 @@ type Case = (
     f64,
     f64,
 );
-const CASES: [Case; 3] = [
+const CASES: [Case; 4] = [
     (
         "fig11",
         "1",
@@ -79,6 +80,14 @@ const CASES: [Case; 3] = [
         &["--sensor-model", "lookup", "--odometry-error", "0,0"],
         30.0,
         12.0,
+        2.0,
+    ),
+    (
+        "fig11",
+        "1",
+        &["--sensor-model", "likelihood", "--own-covariance"],
+        22.0,
+        9.0,
         2.0,
     ),
 ];
@@ -145,6 +154,11 @@ fn fig15_likelihood_on_an_exact_robot_maps_all_three_obstacles() {
 #[test]
 fn fig15_lookup_on_an_exact_robot_maps_all_three_obstacles() {
     check(2);
+}
+
+#[test]
+fn fig11_likelihood_with_its_own_covariance_maps_the_obstacle() {
+    check(3);
 }
 
 #[test]

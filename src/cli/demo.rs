@@ -343,6 +343,9 @@ pub struct CompareArgs {
     /// Negative evidence (landmarks not seen in front of the robot are removed).
     #[arg(long)]
     pub negative_evidence: bool,
+    /// The likelihood model's own covariance for the filter instead of the fixed R.
+    #[arg(long)]
+    pub own_covariance: bool,
     /// The filter's range noise, mm (with --bearing-std-deg), instead of each model's.
     #[arg(long, requires = "bearing_std_deg")]
     pub range_std_mm: Option<f64>,
@@ -383,6 +386,7 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                         p0: args.p0,
                         noise_per_mm: args.noise_per_mm,
                         negative_evidence: args.negative_evidence,
+                        own_covariance: args.own_covariance,
                         range_std_mm: args.range_std_mm,
                         bearing_std_deg: args.bearing_std_deg,
                     };
@@ -431,8 +435,8 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
         }
     }
     let note = format!(
-        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles, FastSLAM {}, slip {}, p0 {}, wheel noise {}/mm, negative evidence {}, R override {:?}, emulator odometry error {}.\n\n",
-        args.seeds, args.seeds, args.particles, args.fastslam, args.slip, args.p0, args.noise_per_mm, args.negative_evidence, args.range_std_mm.zip(args.bearing_std_deg), args.odometry_error
+        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles, FastSLAM {}, slip {}, p0 {}, wheel noise {}/mm, negative evidence {}, own covariance {}, R override {:?}, emulator odometry error {}.\n\n",
+        args.seeds, args.seeds, args.particles, args.fastslam, args.slip, args.p0, args.noise_per_mm, args.negative_evidence, args.own_covariance, args.range_std_mm.zip(args.bearing_std_deg), args.odometry_error
     );
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("results.md"), format!("{note}{table}"))?;

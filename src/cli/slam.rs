@@ -95,6 +95,11 @@ pub struct SlamSettings {
     /// and are removed (off by default, as in the report's code).
     #[arg(long)]
     pub negative_evidence: bool,
+    /// With `--sensor-model likelihood`: give the filter each measurement's own covariance
+    /// (never below the filter's R) instead of the fixed R (off: measured slightly worse on
+    /// average, see the README).
+    #[arg(long)]
+    pub own_covariance: bool,
     /// Probability per step that the robot was blocked (its body moved less than its wheels).
     #[arg(long, default_value_t = 0.1)]
     pub slip: f64,
@@ -191,6 +196,7 @@ impl SlamSettings {
             new_landmark_likelihood: self.p0,
             noise_per_mm: self.noise_per_mm,
             negative_evidence: self.negative_evidence,
+            observation_covariance: self.own_covariance,
             measurement_std: self
                 .range_std_mm
                 .zip(self.bearing_std_deg.map(f64::to_radians)),
