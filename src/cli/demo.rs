@@ -44,7 +44,8 @@ pub struct Args {
     pub settings: SlamSettings,
 }
 
-/// The `khepera-emu` binary: next to this executable, or built with `$CARGO` (same profile).
+/// The `khepera-emu` binary: built or brought up to date with `$CARGO` (same profile) when run
+/// by cargo, else the one next to this executable.
 pub fn emulator_binary() -> anyhow::Result<PathBuf> {
     let exe = std::env::current_exe().context("locating the khepera executable")?;
     let dir = exe
@@ -56,10 +57,13 @@ pub fn emulator_binary() -> anyhow::Result<PathBuf> {
         dir
     };
     let path = dir.join("khepera-emu");
-    if path.exists() {
+    // Under `cargo run` (CARGO is set) let cargo bring the emulator up to date: a no-op when it
+    // is, and never a stale emulator after the sources changed. Otherwise use the one beside us.
+    let cargo = std::env::var_os("CARGO");
+    if cargo.is_none() && path.exists() {
         return Ok(path);
     }
-    let Some(cargo) = std::env::var_os("CARGO") else {
+    let Some(cargo) = cargo else {
         bail!(
             "khepera-emu is not next to {} and CARGO is not set: build it with `cargo build --release -p khepera-emulator --bin khepera-emu` (or run the demo with `cargo run --release -- demo`)",
             exe.display()
@@ -77,7 +81,9 @@ pub fn emulator_binary() -> anyhow::Result<PathBuf> {
     if dir.file_name().is_some_and(|n| n == "release") {
         build.arg("--release");
     }
-    eprintln!("building khepera-emu ...");
+    if !path.exists() {
+        eprintln!("building khepera-emu ...");
+    }
     let status = build
         .status()
         .context("running cargo to build khepera-emu")?;
