@@ -24,14 +24,7 @@ pub fn load(path: &Path) -> Result<World> {
         path: path.to_path_buf(),
         problem,
     };
-    let size = std::fs::metadata(path)
-        .map_err(|e| fail(format!("cannot read: {e}")))?
-        .len();
-    if size > MAX_ARENA_BYTES {
-        return Err(fail(format!(
-            "{size} bytes is larger than the {MAX_ARENA_BYTES}-byte limit for ARENA files"
-        )));
-    }
+    super::check_file_size(path, MAX_ARENA_BYTES, "ARENA files", fail)?;
     let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
     let text = String::from_utf8(bytes)
         .map_err(|_| fail("not a text ARENA matrix (and not a PNG, TIFF or PGM image)".into()))?;

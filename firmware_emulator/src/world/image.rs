@@ -26,14 +26,7 @@ pub fn load(path: &Path) -> Result<World> {
         path: path.to_path_buf(),
         problem,
     };
-    let size = std::fs::metadata(path)
-        .map_err(|e| fail(format!("cannot read: {e}")))?
-        .len();
-    if size > MAX_IMAGE_BYTES {
-        return Err(fail(format!(
-            "{size} bytes is larger than the {MAX_IMAGE_BYTES}-byte limit for image worlds"
-        )));
-    }
+    super::check_file_size(path, MAX_IMAGE_BYTES, "image worlds", fail)?;
     let reader = ::image::ImageReader::open(path)
         .map_err(|e| fail(format!("cannot read: {e}")))?
         .with_guessed_format()

@@ -194,6 +194,25 @@ impl World {
     }
 }
 
+/// Checks a world file's size before it is read: `fail` turns a problem into the error that names
+/// the file; `kind` says which limit applies ("ARENA files", "image worlds").
+pub(crate) fn check_file_size(
+    path: &Path,
+    limit: u64,
+    kind: &str,
+    fail: impl Fn(String) -> EmuError,
+) -> Result<()> {
+    let size = std::fs::metadata(path)
+        .map_err(|e| fail(format!("cannot read: {e}")))?
+        .len();
+    if size > limit {
+        return Err(fail(format!(
+            "{size} bytes is larger than the {limit}-byte limit for {kind}"
+        )));
+    }
+    Ok(())
+}
+
 /// Checks an arena's size against KiKS's minimum and our maximum.
 pub(crate) fn check_size(width: usize, height: usize) -> Result<()> {
     for (what, side) in [("width", width), ("height", height)] {
