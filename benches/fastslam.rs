@@ -183,7 +183,7 @@ fn scenarios(c: &mut Criterion) {
     };
     let dir = Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/data/bailey-webmap"
+        "/data/bailey-webmap"
     ));
     if let Ok(sc) = bailey::Scenario::load(dir) {
         for (name, alg) in [

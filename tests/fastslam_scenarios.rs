@@ -24,7 +24,7 @@ fn opts(
 fn bailey_dir() -> &'static Path {
     Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/data/bailey-webmap"
+        "/data/bailey-webmap"
     ))
 }
 

@@ -103,7 +103,7 @@ impl FilterArgs {
 }
 
 fn default_data(name: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data")).join(name)
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data")).join(name)
 }
 
 fn association(a: AssociationArg) -> Association {

@@ -1,5 +1,5 @@
 //! The PythonRobotics FastSLAM example (`SLAM/FastSLAM1/fast_slam1.py`, commit b38c510e), as
-//! specified in `shared/data/python-robotics/README.md`: 500 steps of 0.1 s, 8 landmarks
+//! specified in `data/python-robotics/README.md`: 500 steps of 0.1 s, 8 landmarks
 //! observed within 20 m with their ids, noisy odometry with a yaw-rate bias.
 
 use std::time::{Duration, Instant};
