@@ -181,10 +181,7 @@ fn scenarios(c: &mut Criterion) {
         resample: ResampleMode::EffectiveBelow(0.75),
         seed: 1,
     };
-    let dir = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/data/bailey-webmap"
-    ));
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/bailey-webmap"));
     if let Ok(sc) = bailey::Scenario::load(dir) {
         for (name, alg) in [
             ("bailey_fastslam1_M100_known", Algorithm::FastSlam1),

@@ -22,10 +22,7 @@ fn opts(
 }
 
 fn bailey_dir() -> &'static Path {
-    Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/data/bailey-webmap"
-    ))
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/bailey-webmap"))
 }
 
 #[test]

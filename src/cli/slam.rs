@@ -56,7 +56,7 @@ impl ResampleArg {
 /// The SLAM settings shared by `slam` and `demo`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SlamSettings {
-    /// The path: `fig11`, `fig15` (the report's) or a plan file (see the README) [default: fig11].
+    /// The path: `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: fig11].
     #[arg(long)]
     pub plan: Option<String>,
     /// How proximity readings become range-bearing measurements.
@@ -97,7 +97,7 @@ pub struct SlamSettings {
     pub negative_evidence: bool,
     /// With `--sensor-model likelihood`: give the filter each measurement's own covariance
     /// (never below the filter's R) instead of the fixed R (off: measured slightly worse on
-    /// average, see the README).
+    /// average, see docs/results.md).
     #[arg(long)]
     pub own_covariance: bool,
     /// Probability per step that the robot was blocked (its body moved less than its wheels).

@@ -12,7 +12,7 @@ pub enum Idempotency {
     NotIdempotent,
 }
 
-/// The idempotency of a command and why, as documented in the README's table.
+/// The idempotency of a command and why, as documented in `docs/bridge.md`'s table.
 ///
 /// | Command | Class | Why |
 /// |---|---|---|
