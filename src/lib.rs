@@ -49,6 +49,6 @@ pub use khepera_protocol as protocol;
 pub mod client;
 
 pub mod experiments;
-pub mod fastslam;
+pub use khepera_fastslam as fastslam;
 pub mod plot;
 pub mod slam;

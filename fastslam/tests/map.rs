@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use khepera::fastslam::{Landmark, LandmarkMap};
+use khepera_fastslam::{Landmark, LandmarkMap};
 use nalgebra::{Matrix2, Vector2};
 use rand::{rngs::StdRng, RngExt, SeedableRng};
 

@@ -10,7 +10,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use rand::{rngs::StdRng, SeedableRng};
 
 use super::*;
-use crate::fastslam::{randn, DiffDrive, MotionModel, PoseIncrement, WheelTravel};
+use crate::{randn, DiffDrive, MotionModel, PoseIncrement, WheelTravel};
 
 const SR: f64 = 0.3;
 const SB: f64 = 0.05;

@@ -5,7 +5,7 @@
 //! innovation `v` then has `Q = 2R`, gain `K = ½ G⁻¹ = diag(½, 5)`, so the mean becomes
 //! `(10 + v_r/2, 5 v_b)` and the covariance halves.
 
-use khepera::fastslam::{
+use khepera_fastslam::{
     Association, Config, FastSlam, Observation, PerceptualRange, Pose, PoseIncrement, RangeBearing,
     ResampleMode,
 };

@@ -1,4 +1,4 @@
-//! FastSLAM benchmarks (criterion, kept short).
+//! Engine benchmarks (criterion, kept short).
 //!
 //! * `particle_update/M{m}/K{k}`: one FastSLAM 1.0 step (predict + 5 known-association
 //!   observations + low-variance resampling every step) with M particles and a prior map of K
@@ -8,18 +8,13 @@
 //!   deep copy of a `Vec` per particle on resampling (O(K)), measured in the same run.
 //! * `map_update_one/shared_path_copy/K{k}`: one landmark update in a map shared with another
 //!   (so the root-to-leaf path is copied): the pure O(log K) cost, K up to 100,000.
-//! * `scenario/...`: Bailey's webmap and the PythonRobotics example, 100 particles, known
-//!   association, FastSLAM 1.0 and 2.0; an iteration includes the scenario's simulation, which
-//!   is cheap beside the filter (the subcommands' `wall_time_s` excludes it).
 
 use std::hint::black_box;
-use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use khepera::experiments::{bailey, python_robotics, FilterOptions};
-use khepera::fastslam::{
-    Algorithm, Association, Config, FastSlam, Landmark, LandmarkMap, Observation, Pose,
-    RangeBearing, ResampleMode, Unicycle, VelocityControl,
+use khepera_fastslam::{
+    Association, Config, FastSlam, Landmark, LandmarkMap, Observation, Pose, RangeBearing,
+    ResampleMode, Unicycle, VelocityControl,
 };
 use nalgebra::{Matrix2, Vector2};
 use rand::{rngs::StdRng, RngExt, SeedableRng};
@@ -169,52 +164,10 @@ fn map_update_one(c: &mut Criterion) {
     g.finish();
 }
 
-fn scenarios(c: &mut Criterion) {
-    let mut g = c.benchmark_group("scenario");
-    g.sample_size(10)
-        .measurement_time(std::time::Duration::from_secs(3))
-        .warm_up_time(std::time::Duration::from_millis(300));
-    let opts = |algorithm| FilterOptions {
-        particles: 100,
-        algorithm,
-        association: Association::Known,
-        resample: ResampleMode::EffectiveBelow(0.75),
-        seed: 1,
-    };
-    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/bailey-webmap"));
-    if let Ok(sc) = bailey::Scenario::load(dir) {
-        for (name, alg) in [
-            ("bailey_fastslam1_M100_known", Algorithm::FastSlam1),
-            ("bailey_fastslam2_M100_known", Algorithm::FastSlam2),
-        ] {
-            g.bench_function(name, |b| {
-                b.iter(|| {
-                    black_box(
-                        bailey::run(&sc, &opts(alg), true)
-                            .unwrap()
-                            .report
-                            .pose_rmse_m,
-                    )
-                })
-            });
-        }
-    }
-    for (name, alg) in [
-        ("python_robotics_fastslam1_M100_known", Algorithm::FastSlam1),
-        ("python_robotics_fastslam2_M100_known", Algorithm::FastSlam2),
-    ] {
-        g.bench_function(name, |b| {
-            b.iter(|| black_box(python_robotics::run(&opts(alg)).unwrap().report.pose_rmse_m))
-        });
-    }
-    g.finish();
-}
-
 criterion_group!(
     benches,
     particle_update,
     map_update_resample,
-    map_update_one,
-    scenarios
+    map_update_one
 );
 criterion_main!(benches);

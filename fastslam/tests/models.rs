@@ -1,7 +1,7 @@
 //! Motion models: `jacobian_pose` against finite differences of `predict`, and
 //! `process_noise` against the sample covariance of `sample` (seeded, so deterministic).
 
-use khepera::fastslam::{
+use khepera_fastslam::{
     pose_error, Ackermann, Bicycle, DiffDrive, MotionModel, Pose, PoseIncrement, SteerControl,
     Unicycle, VelocityControl, WheelTravel,
 };

@@ -24,7 +24,7 @@
 //! Negative evidence uses the same query with the perceptual range.
 //!
 //! ```
-//! use khepera::fastslam::{
+//! use khepera_fastslam::{
 //!     Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing, ResampleMode, WheelTravel,
 //! };
 //! use rand::{rngs::StdRng, SeedableRng};
@@ -42,6 +42,11 @@
 //! assert!((pose.x - 100.0).abs() < 20.0);
 //! assert!(!slam.best_map().is_empty());
 //! ```
+
+/// The linear algebra crate the API takes and returns (poses, means, covariances).
+pub use nalgebra;
+/// The random number crate the API samples with (`R: Rng + ?Sized`).
+pub use rand;
 
 mod config;
 mod error;
