@@ -57,7 +57,7 @@ fn run(
         resample,
         ..Config::default()
     };
-    let mut slam = FastSlam::new(motion(), sensor(), config, Pose::zeros()).unwrap();
+    let mut slam = FastSlam::new(motion(), sensor(), config, Pose::ORIGIN).unwrap();
     let mut rng = StdRng::seed_from_u64(seed + 1000);
     for (i, s) in steps.iter().take(n).enumerate() {
         slam.predict(&s.control, &mut rng);
@@ -75,7 +75,7 @@ fn run(
         assert!(
             info.effective_sample_size >= 1.0 - 1e-9 && info.effective_sample_size <= 30.0 + 1e-9
         );
-        assert!(slam.mean_pose().iter().all(|v| v.is_finite()));
+        assert!(slam.mean_pose().is_finite());
     }
     let map = slam
         .best_map()
@@ -99,14 +99,14 @@ fn same_seed_same_result_other_seed_other_result() {
         let (p2, m2) = run(alg, assoc, res, 5, 60);
         let (p3, _) = run(alg, assoc, res, 6, 60);
         assert!(
-            (p1 - p2).norm() <= 1e-12 && m1.len() == m2.len(),
+            (p1.to_vector() - p2.to_vector()).norm() <= 1e-12 && m1.len() == m2.len(),
             "{alg:?}/{assoc:?}"
         );
         for (a, b) in m1.iter().zip(&m2) {
             assert!(a.0 == b.0 && (a.1 - b.1).abs() <= 1e-12 && (a.2 - b.2).abs() <= 1e-12);
         }
         assert!(
-            (p1 - p3).norm() > 1e-9,
+            (p1.to_vector() - p3.to_vector()).norm() > 1e-9,
             "{alg:?}/{assoc:?}: seeds 5 and 6 gave the same pose"
         );
     }
@@ -123,7 +123,7 @@ fn a_single_particle_fastslam2_tracks() {
         ..Config::default()
     };
     let sensor = RangeBearing::from_std(0.3, 2f64.to_radians());
-    let mut slam = FastSlam::new(motion(), sensor, config, Pose::zeros()).unwrap();
+    let mut slam = FastSlam::new(motion(), sensor, config, Pose::ORIGIN).unwrap();
     let mut rng = StdRng::seed_from_u64(9);
     let mut sq = 0.0;
     for s in &steps {
@@ -164,7 +164,7 @@ fn fastslam2_proposal_moves_the_pose_onto_the_measurements() {
             let d = m - truth.xy();
             Observation::with_id(
                 d.norm(),
-                khepera::fastslam::wrap_angle(d.y.atan2(d.x) - truth.z),
+                khepera::fastslam::wrap_angle(d.y.atan2(d.x) - truth.theta),
                 id,
             )
         })
@@ -182,10 +182,10 @@ fn fastslam2_proposal_moves_the_pose_onto_the_measurements() {
             ..Config::default()
         };
         let mut slam =
-            FastSlam::with_map(motion, sensor, config, Pose::zeros(), map.clone()).unwrap();
+            FastSlam::with_map(motion, sensor, config, Pose::ORIGIN, map.clone()).unwrap();
         let mut rng = StdRng::seed_from_u64(21);
         slam.step(&Vector3::zeros(), &obs, &mut rng);
-        let err = (slam.mean_pose() - truth).norm();
+        let err = (slam.mean_pose().to_vector() - truth.to_vector()).norm();
         assert_eq!(err < 0.05, converges, "{alg:?}: error {err}");
     }
 }
@@ -200,7 +200,7 @@ fn bad_observations_are_ignored_and_clouds_can_be_drained() {
         association: Association::MaximumLikelihood,
         ..Config::default()
     };
-    let mut slam = FastSlam::new(motion(), sensor(), config, Pose::zeros()).unwrap();
+    let mut slam = FastSlam::new(motion(), sensor(), config, Pose::ORIGIN).unwrap();
     let mut rng = StdRng::seed_from_u64(1);
     let junk = [
         Observation::new(f64::NAN, 0.0),
@@ -283,7 +283,7 @@ fn khepera_like_run_maps_its_landmarks() {
                 let (dx, dy) = (x - truth.x, y - truth.y);
                 let (r, b) = (
                     (dx * dx + dy * dy).sqrt(),
-                    wrap_angle(dy.atan2(dx) - truth.z),
+                    wrap_angle(dy.atan2(dx) - truth.theta),
                 );
                 (r <= 80.0 && b.abs() <= half_fov)
                     .then(|| Observation::new(r + rng.random_range(-1.0..1.0), b))

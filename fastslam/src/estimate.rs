@@ -1,11 +1,12 @@
 //! Estimates read off the particle set.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 
 use super::filter::{FastSlam, Particle};
-use super::geometry::{circular_mean, pose_error, Pose};
+use super::geometry::{circular_mean, pose_error};
 use super::map::Landmark;
 use super::motion::MotionModel;
+use super::pose::Pose;
 
 impl<M: MotionModel> FastSlam<M> {
     /// The weighted-mean pose (heading by the circular mean).
@@ -17,8 +18,8 @@ impl<M: MotionModel> FastSlam<M> {
             x += w * p.pose.x;
             y += w * p.pose.y;
         }
-        let th = circular_mean(ps.iter().map(|p| (p.pose.z, p.log_weight.exp())));
-        Vector3::new(x, y, th)
+        let th = circular_mean(ps.iter().map(|p| (p.pose.theta, p.log_weight.exp())));
+        Pose::new(x, y, th)
     }
 
     /// The weighted covariance of the particles' poses about [`mean_pose`](Self::mean_pose).

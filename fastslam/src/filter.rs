@@ -4,10 +4,11 @@ use nalgebra::{Matrix2, Matrix3, Vector2};
 use rand::Rng;
 
 use super::config::{Algorithm, Association, Config};
-use super::geometry::{log_sum_exp, sample_gaussian3, wrap_angle, Pose};
+use super::geometry::{log_sum_exp, sample_gaussian3, wrap_angle};
 use super::map::{Landmark, LandmarkMap};
 use super::measurement::{Observation, Prediction, RangeBearing};
 use super::motion::MotionModel;
+use super::pose::Pose;
 use super::resample::{effective_sample_size, systematic, ResampleMode};
 use super::FastSlamError;
 
@@ -88,7 +89,7 @@ impl<M: MotionModel> FastSlam<M> {
                 sensor.r
             )));
         }
-        if !initial_pose.iter().all(|v| v.is_finite()) {
+        if !initial_pose.is_finite() {
             return Err(FastSlamError::InvalidConfig(format!(
                 "initial pose {initial_pose:?} is not finite"
             )));
@@ -189,7 +190,7 @@ impl<M: MotionModel> FastSlam<M> {
     /// cleared with it.
     pub fn override_heading(&mut self, heading: f64) {
         for p in &mut self.particles {
-            p.pose.z = wrap_angle(heading);
+            p.pose.theta = wrap_angle(heading);
             for i in 0..3 {
                 p.pose_cov[(2, i)] = 0.0;
                 p.pose_cov[(i, 2)] = 0.0;
@@ -340,7 +341,7 @@ impl<M: MotionModel> FastSlam<M> {
                 // |m − ẑ_xy|² / λmax(total covariance), and λmax ≤ trace ≤ 2·(landmark +
                 // observation + pose traces), the factor 2 covering the pose's cross terms.
                 let zp = self.sensor.inverse(mean, &o.z);
-                let (sa, ca) = (mean.z + o.z.y).sin_cos();
+                let (sa, ca) = (mean.theta + o.z.y).sin_cos();
                 let jr = Matrix2::new(ca, -o.z.x * sa, sa, o.z.x * ca);
                 let obs_tr = (jr * r * jr.transpose()).trace();
                 let pose_tr =
@@ -452,8 +453,8 @@ impl<M: MotionModel> FastSlam<M> {
                 Match::Existing(c) => {
                     p.log_weight += c.log_lik;
                     let k = cov * c.pred.h_s.transpose() * c.s_inv;
-                    mean += k * c.v;
-                    mean.z = wrap_angle(mean.z);
+                    mean = mean + k * c.v;
+                    mean.theta = wrap_angle(mean.theta);
                     cov = symmetric3(&((Matrix3::identity() - k * c.pred.h_s) * cov));
                     matched.push((c.id, *o));
                 }
@@ -494,7 +495,7 @@ impl<M: MotionModel> FastSlam<M> {
             |id, lm| {
                 let d = lm.mean - pos;
                 if !seen.contains(&id)
-                    && range.contains(d.norm(), wrap_angle(d.y.atan2(d.x) - p.pose.z))
+                    && range.contains(d.norm(), wrap_angle(d.y.atan2(d.x) - p.pose.theta))
                 {
                     missed.push(id);
                 }

@@ -30,7 +30,7 @@ fn filter(particles: usize, algorithm: Algorithm, map: LandmarkMap) -> FastSlam<
     let still = PoseIncrement {
         std: Vector3::zeros(),
     };
-    FastSlam::with_map(still, RangeBearing { r: r() }, config, Pose::zeros(), map).unwrap()
+    FastSlam::with_map(still, RangeBearing { r: r() }, config, Pose::ORIGIN, map).unwrap()
 }
 
 /// A map with landmark 0 at (10, 0) and covariance `cov`.
@@ -102,7 +102,7 @@ fn larger_covariance_flattens_the_weights() {
     let mut last = 0.0;
     for (k, ratio) in cases {
         let mut f = filter(2, Algorithm::FastSlam1, prior(sigma));
-        f.particles[1].pose.z = 0.05;
+        f.particles[1].pose.theta = 0.05;
         let o = Observation::with_id(10.0, 0.0, 0);
         let o = k.map_or(o, |k| o.with_covariance(r() * k));
         f.update(&[o], &mut StdRng::seed_from_u64(0));
@@ -190,14 +190,14 @@ fn run(
         algorithm,
         ..Config::default()
     };
-    let mut f = FastSlam::new(motion, sensor, config, Pose::zeros()).unwrap();
+    let mut f = FastSlam::new(motion, sensor, config, Pose::ORIGIN).unwrap();
     let posts = [
         Vector2::new(60.0, 30.0),
         Vector2::new(120.0, -25.0),
         Vector2::new(200.0, 35.0),
     ];
     let mut rng = StdRng::seed_from_u64(11);
-    let mut truth = Pose::zeros();
+    let mut truth = Pose::ORIGIN;
     let u = WheelTravel {
         left: 8.0,
         right: 8.5,
@@ -208,7 +208,7 @@ fn run(
             .iter()
             .filter_map(|p| {
                 let d = p - truth.xy();
-                let b = wrap_angle(d.y.atan2(d.x) - truth.z);
+                let b = wrap_angle(d.y.atan2(d.x) - truth.theta);
                 (d.norm() < 80.0 && b.abs() < 1.4).then(|| {
                     let o = Observation::new(d.norm() + 2.0 * randn(&mut rng), b);
                     cov.map_or(o, |c| o.with_covariance(c))

@@ -4,8 +4,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
-/// A robot pose `(x, y, heading)` in the world frame; heading in radians, counter-clockwise from +x.
-pub type Pose = Vector3<f64>;
+use super::pose::Pose;
 
 /// Wraps an angle to `(-π, π]`.
 pub fn wrap_angle(a: f64) -> f64 {
@@ -30,7 +29,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 /// Difference `a - b` of two poses with the heading difference wrapped.
 pub fn pose_error(a: &Pose, b: &Pose) -> Vector3<f64> {
-    Vector3::new(a.x - b.x, a.y - b.y, wrap_angle(a.z - b.z))
+    Vector3::new(a.x - b.x, a.y - b.y, wrap_angle(a.theta - b.theta))
 }
 
 /// One standard normal draw.
@@ -59,8 +58,8 @@ pub fn sample_gaussian3<R: Rng + ?Sized>(mean: &Pose, cov: &Matrix3<f64>, rng: &
     for jitter in [0.0, 1e-12, 1e-9, 1e-6] {
         let m = sym + Matrix3::identity() * (jitter * scale);
         if let Some(ch) = m.cholesky() {
-            let mut p = mean + ch.l() * z;
-            p.z = wrap_angle(p.z);
+            let mut p = *mean + ch.l() * z;
+            p.theta = wrap_angle(p.theta);
             return p;
         }
     }

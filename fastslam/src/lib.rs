@@ -56,6 +56,7 @@ mod geometry;
 mod map;
 mod measurement;
 mod motion;
+mod pose;
 mod resample;
 
 pub use config::{Algorithm, Association, Config, PerceptualRange};
@@ -63,7 +64,6 @@ pub use error::FastSlamError;
 pub use filter::{Cloud, FastSlam, Particle, StepInfo};
 pub use geometry::{
     circular_mean, gaussian_log_pdf2, log_sum_exp, pose_error, randn, sample_gaussian3, wrap_angle,
-    Pose,
 };
 pub use map::{Iter, Landmark, LandmarkMap, MAX_ID};
 pub use measurement::{Observation, Prediction, RangeBearing};
@@ -71,4 +71,5 @@ pub use motion::{
     Ackermann, Bicycle, DiffDrive, MotionModel, PoseIncrement, SteerControl, Unicycle,
     VelocityControl, WheelTravel,
 };
+pub use pose::Pose;
 pub use resample::{effective_sample_size, systematic, ResampleMode};

@@ -2,7 +2,8 @@
 
 use nalgebra::{Matrix2, Matrix2x3, Vector2};
 
-use super::geometry::{wrap_angle, Pose};
+use super::geometry::wrap_angle;
+use super::pose::Pose;
 
 /// One range-bearing observation; the bearing is relative to the robot's heading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,7 +100,7 @@ impl RangeBearing {
             return None;
         }
         let d = q.sqrt();
-        let z = Vector2::new(d, wrap_angle(dy.atan2(dx) - pose.z));
+        let z = Vector2::new(d, wrap_angle(dy.atan2(dx) - pose.theta));
         let h_m = Matrix2::new(dx / d, dy / d, -dy / q, dx / q);
         let h_s = Matrix2x3::new(-dx / d, -dy / d, 0.0, dy / q, -dx / q, -1.0);
         Some(Prediction { z, h_m, h_s })
@@ -112,7 +113,7 @@ impl RangeBearing {
 
     /// `g⁻¹(z, s)`: the landmark position that would produce `z` from `pose`.
     pub fn inverse(&self, pose: &Pose, z: &Vector2<f64>) -> Vector2<f64> {
-        let a = pose.z + z.y;
+        let a = pose.theta + z.y;
         Vector2::new(pose.x + z.x * a.cos(), pose.y + z.x * a.sin())
     }
 }
@@ -126,9 +127,9 @@ mod tests {
     fn predict_and_inverse_roundtrip() {
         let s = RangeBearing::from_std(0.1, 0.01);
         let cases = [
-            (Vector3::new(0.0, 0.0, 0.0), Vector2::new(3.0, 4.0)),
-            (Vector3::new(1.0, -2.0, 3.0), Vector2::new(-5.0, 0.5)),
-            (Vector3::new(-1.0, 1.0, -3.1), Vector2::new(-1.0, 0.99)),
+            (Pose::new(0.0, 0.0, 0.0), Vector2::new(3.0, 4.0)),
+            (Pose::new(1.0, -2.0, 3.0), Vector2::new(-5.0, 0.5)),
+            (Pose::new(-1.0, 1.0, -3.1), Vector2::new(-1.0, 0.99)),
         ];
         for (pose, lm) in cases {
             let p = s.predict(&pose, &lm).unwrap();
@@ -140,7 +141,7 @@ mod tests {
     #[test]
     fn jacobians_match_finite_differences() {
         let s = RangeBearing::from_std(0.1, 0.01);
-        let pose = Vector3::new(0.3, -0.2, 0.7);
+        let pose = Pose::new(0.3, -0.2, 0.7);
         let lm = Vector2::new(2.0, 1.5);
         let p = s.predict(&pose, &lm).unwrap();
         let e = 1e-6;

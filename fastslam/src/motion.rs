@@ -7,7 +7,8 @@
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector3};
 use rand::Rng;
 
-use super::geometry::{randn, wrap_angle, Pose};
+use super::geometry::{randn, wrap_angle};
+use super::pose::Pose;
 
 /// A robot's probabilistic motion model `p(s_t | u_t, s_{t-1})`.
 pub trait MotionModel {
@@ -62,7 +63,7 @@ impl DiffDrive {
     fn jacobian_control(&self, pose: &Pose, u: &WheelTravel) -> Matrix3x2<f64> {
         let b = self.wheel_base;
         let d = 0.5 * (u.left + u.right);
-        let phi = pose.z + 0.5 * (u.right - u.left) / b;
+        let phi = pose.theta + 0.5 * (u.right - u.left) / b;
         let (s, c) = phi.sin_cos();
         Matrix3x2::new(
             0.5 * c + d * s / (2.0 * b),
@@ -81,11 +82,11 @@ impl MotionModel for DiffDrive {
     fn predict(&self, pose: &Pose, u: &WheelTravel) -> Pose {
         let d = 0.5 * (u.left + u.right);
         let dth = (u.right - u.left) / self.wheel_base;
-        let phi = pose.z + 0.5 * dth;
-        Vector3::new(
+        let phi = pose.theta + 0.5 * dth;
+        Pose::new(
             pose.x + d * phi.cos(),
             pose.y + d * phi.sin(),
-            wrap_angle(pose.z + dth),
+            wrap_angle(pose.theta + dth),
         )
     }
 
@@ -100,7 +101,7 @@ impl MotionModel for DiffDrive {
 
     fn jacobian_pose(&self, pose: &Pose, u: &WheelTravel) -> Matrix3<f64> {
         let d = 0.5 * (u.left + u.right);
-        let phi = pose.z + 0.5 * (u.right - u.left) / self.wheel_base;
+        let phi = pose.theta + 0.5 * (u.right - u.left) / self.wheel_base;
         Matrix3::new(
             1.0,
             0.0,
@@ -130,7 +131,7 @@ impl MotionModel for PoseIncrement {
     type Control = Vector3<f64>;
 
     fn predict(&self, pose: &Pose, u: &Vector3<f64>) -> Pose {
-        Vector3::new(pose.x + u.x, pose.y + u.y, wrap_angle(pose.z + u.z))
+        Pose::new(pose.x + u.x, pose.y + u.y, wrap_angle(pose.theta + u.z))
     }
 
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &Vector3<f64>, rng: &mut R) -> Pose {
@@ -170,7 +171,7 @@ pub struct Unicycle {
 
 impl Unicycle {
     fn jacobian_control(&self, pose: &Pose, u: &VelocityControl) -> Matrix3x2<f64> {
-        let (s, c) = pose.z.sin_cos();
+        let (s, c) = pose.theta.sin_cos();
         Matrix3x2::new(u.dt * c, 0.0, u.dt * s, 0.0, 0.0, u.dt)
     }
 }
@@ -179,10 +180,10 @@ impl MotionModel for Unicycle {
     type Control = VelocityControl;
 
     fn predict(&self, pose: &Pose, u: &VelocityControl) -> Pose {
-        Vector3::new(
-            pose.x + u.dt * pose.z.cos() * u.v,
-            pose.y + u.dt * pose.z.sin() * u.v,
-            wrap_angle(pose.z + u.dt * u.omega),
+        Pose::new(
+            pose.x + u.dt * pose.theta.cos() * u.v,
+            pose.y + u.dt * pose.theta.sin() * u.v,
+            wrap_angle(pose.theta + u.dt * u.omega),
         )
     }
 
@@ -196,7 +197,7 @@ impl MotionModel for Unicycle {
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
-        let (s, c) = pose.z.sin_cos();
+        let (s, c) = pose.theta.sin_cos();
         Matrix3::new(
             1.0,
             0.0,
@@ -241,7 +242,7 @@ pub struct Bicycle {
 
 impl Bicycle {
     fn jacobian_control(&self, pose: &Pose, u: &SteerControl) -> Matrix3x2<f64> {
-        let (s, c) = (u.steer + pose.z).sin_cos();
+        let (s, c) = (u.steer + pose.theta).sin_cos();
         let (sg, cg) = u.steer.sin_cos();
         Matrix3x2::new(
             u.dt * c,
@@ -258,11 +259,11 @@ impl MotionModel for Bicycle {
     type Control = SteerControl;
 
     fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
-        let a = u.steer + pose.z;
-        Vector3::new(
+        let a = u.steer + pose.theta;
+        Pose::new(
             pose.x + u.v * u.dt * a.cos(),
             pose.y + u.v * u.dt * a.sin(),
-            wrap_angle(pose.z + u.v * u.dt * u.steer.sin() / self.wheel_base),
+            wrap_angle(pose.theta + u.v * u.dt * u.steer.sin() / self.wheel_base),
         )
     }
 
@@ -276,7 +277,7 @@ impl MotionModel for Bicycle {
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
-        let (s, c) = (u.steer + pose.z).sin_cos();
+        let (s, c) = (u.steer + pose.theta).sin_cos();
         Matrix3::new(
             1.0,
             0.0,
@@ -332,22 +333,12 @@ impl Ackermann {
 
     fn jacobian_control(&self, pose: &Pose, u: &SteerControl) -> Matrix3x2<f64> {
         let (ev, es) = (1e-6 * (1.0 + u.v.abs()), 1e-7);
-        let dv = (self.raw_predict(pose, &SteerControl { v: u.v + ev, ..*u })
-            - self.raw_predict(pose, &SteerControl { v: u.v - ev, ..*u }))
-            / (2.0 * ev);
-        let ds = (self.raw_predict(
-            pose,
-            &SteerControl {
-                steer: u.steer + es,
-                ..*u
-            },
-        ) - self.raw_predict(
-            pose,
-            &SteerControl {
-                steer: u.steer - es,
-                ..*u
-            },
-        )) / (2.0 * es);
+        let at = |v: f64, steer: f64| {
+            self.raw_predict(pose, &SteerControl { v, steer, dt: u.dt })
+                .to_vector()
+        };
+        let dv = (at(u.v + ev, u.steer) - at(u.v - ev, u.steer)) / (2.0 * ev);
+        let ds = (at(u.v, u.steer + es) - at(u.v, u.steer - es)) / (2.0 * es);
         Matrix3x2::from_columns(&[dv, ds])
     }
 }
@@ -357,12 +348,12 @@ impl Ackermann {
     fn raw_predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
         let tan_a = u.steer.tan();
         let vc = u.v / (1.0 - tan_a * self.h / self.l);
-        let (s, c) = pose.z.sin_cos();
+        let (s, c) = pose.theta.sin_cos();
         let k = vc / self.l * tan_a;
-        Vector3::new(
+        Pose::new(
             pose.x + u.dt * (vc * c - k * (self.a * s + self.b * c)),
             pose.y + u.dt * (vc * s + k * (self.a * c - self.b * s)),
-            pose.z + u.dt * k,
+            pose.theta + u.dt * k,
         )
     }
 }
@@ -372,7 +363,7 @@ impl MotionModel for Ackermann {
 
     fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
         let mut p = self.raw_predict(pose, u);
-        p.z = wrap_angle(p.z);
+        p.theta = wrap_angle(p.theta);
         p
     }
 
@@ -388,7 +379,7 @@ impl MotionModel for Ackermann {
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
         let tan_a = u.steer.tan();
         let vc = u.v / (1.0 - tan_a * self.h / self.l);
-        let (s, c) = pose.z.sin_cos();
+        let (s, c) = pose.theta.sin_cos();
         let k = vc / self.l * tan_a;
         Matrix3::new(
             1.0,

@@ -29,7 +29,7 @@ fn filter(association: Association, sr: f64, sb: f64) -> FastSlam<PoseIncrement>
         still(),
         RangeBearing::from_std(sr, sb),
         config,
-        Pose::zeros(),
+        Pose::ORIGIN,
     )
     .unwrap()
 }
@@ -94,7 +94,7 @@ fn existence_counters_remove_unseen_landmarks() {
         still(),
         RangeBearing::from_std(0.1, 0.01),
         config,
-        Pose::zeros(),
+        Pose::ORIGIN,
     )
     .unwrap();
     let mut rng = StdRng::seed_from_u64(0);
@@ -144,13 +144,10 @@ fn bad_configurations_are_rejected() {
         },
     ];
     for c in cases {
-        assert!(
-            FastSlam::new(still(), r, c, Pose::zeros()).is_err(),
-            "{c:?}"
-        );
+        assert!(FastSlam::new(still(), r, c, Pose::ORIGIN).is_err(), "{c:?}");
     }
     let singular = RangeBearing {
         r: nalgebra::Matrix2::zeros(),
     };
-    assert!(FastSlam::new(still(), singular, Config::default(), Pose::zeros()).is_err());
+    assert!(FastSlam::new(still(), singular, Config::default(), Pose::ORIGIN).is_err());
 }

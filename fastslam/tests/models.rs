@@ -140,7 +140,7 @@ fn diff_drive_kinematics_table() {
         ),
     ];
     for (l, r, want) in cases {
-        let got = m.predict(&Pose::zeros(), &WheelTravel { left: l, right: r });
+        let got = m.predict(&Pose::ORIGIN, &WheelTravel { left: l, right: r });
         assert!(pose_error(&got, &want).norm() < 1e-9, "({l}, {r}): {got:?}");
     }
 }
@@ -149,7 +149,7 @@ fn diff_drive_kinematics_table() {
 fn ackermann_straight_line_moves_the_laser_forward() {
     let m = Ackermann::victoria_park(0.0, 0.0);
     let p = m.predict(
-        &Pose::zeros(),
+        &Pose::ORIGIN,
         &SteerControl {
             v: 2.0,
             steer: 0.0,

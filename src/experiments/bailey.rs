@@ -216,7 +216,7 @@ pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
         sigma_v: 0.0,
         sigma_steer: 0.0,
     };
-    let (mut truth, mut dr) = (Pose::zeros(), Pose::zeros());
+    let (mut truth, mut dr) = (Pose::ORIGIN, Pose::ORIGIN);
     let (mut g, mut iwp, mut loops_left, mut dtsum) = (0.0f64, 0usize, p.loops, 0.0);
     let mut out = Vec::new();
     let max_steps = 2_000_000;
@@ -235,7 +235,7 @@ pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
         }
         let d = cwp - truth.xy();
         let max_delta = p.rate_g * p.dt_controls;
-        let delta = wrap_angle(d.y.atan2(d.x) - truth.z - g).clamp(-max_delta, max_delta);
+        let delta = wrap_angle(d.y.atan2(d.x) - truth.theta - g).clamp(-max_delta, max_delta);
         g = (g + delta).clamp(-p.max_g, p.max_g);
         truth = exact.predict(
             &truth,
@@ -254,7 +254,7 @@ pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
         dtsum += p.dt_controls;
         let observations = (dtsum >= p.dt_observe).then(|| {
             dtsum = 0.0;
-            let (s, c) = truth.z.sin_cos();
+            let (s, c) = truth.theta.sin_cos();
             sc.landmarks
                 .iter()
                 .enumerate()
@@ -264,7 +264,7 @@ pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
                     visible.then(|| {
                         Observation::with_id(
                             d.norm() + p.sigma_r * randn(&mut rng),
-                            wrap_angle(d.y.atan2(d.x) - truth.z + p.sigma_b * randn(&mut rng)),
+                            wrap_angle(d.y.atan2(d.x) - truth.theta + p.sigma_b * randn(&mut rng)),
                             id,
                         )
                     })
@@ -296,7 +296,7 @@ pub fn run(
     };
     let sensor = RangeBearing::from_std(p.sigma_r, p.sigma_b);
     let p0 = p0_from_gate(&sensor.r, 16.0);
-    let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::zeros())?;
+    let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x2545_f491_4f6c_dd1d);
     let mut filter_time = Duration::ZERO;
     let mut est = Vec::with_capacity(steps.len());
@@ -306,7 +306,7 @@ pub fn run(
         let t = Instant::now();
         slam.predict(&s.control, &mut rng);
         if heading_known {
-            slam.override_heading(s.truth.z);
+            slam.override_heading(s.truth.theta);
         }
         if let Some(obs) = &s.observations {
             slam.update(obs, &mut rng);

@@ -96,7 +96,7 @@ pub fn fit_rigid(from: &[Vector2<f64>], to: &[Vector2<f64>]) -> Rigid2 {
 /// tracked point) minimising `Σ |T(pᵢ + R(θᵢ)·o) − gᵢ|²`, by alternating the two linear
 /// least-squares problems (20 rounds, starting from `o = 0`).
 pub fn fit_rigid_with_offset(
-    poses: &[nalgebra::Vector3<f64>],
+    poses: &[crate::fastslam::Pose],
     to: &[Vector2<f64>],
 ) -> (Rigid2, Vector2<f64>) {
     let n = poses.len().min(to.len());
@@ -113,14 +113,17 @@ pub fn fit_rigid_with_offset(
         return (fit, o);
     }
     for _ in 0..20 {
-        let pts: Vec<Vector2<f64>> = poses[..n].iter().map(|p| p.xy() + rot(p.z, &o)).collect();
+        let pts: Vec<Vector2<f64>> = poses[..n]
+            .iter()
+            .map(|p| p.xy() + rot(p.theta, &o))
+            .collect();
         fit = fit_rigid(&pts, &to[..n]);
         let sum = poses[..n]
             .iter()
             .zip(&to[..n])
             .fold(Vector2::zeros(), |acc, (p, g)| {
                 let y = rot(-fit.theta, &(g - fit.t)) - p.xy();
-                acc + rot(-p.z, &y)
+                acc + rot(-p.theta, &y)
             });
         o = sum / n as f64;
     }
@@ -153,13 +156,15 @@ mod tests {
             t: Vector2::new(1.0, 2.0),
         };
         let o = Vector2::new(-2.5, 0.4);
-        let poses: Vec<nalgebra::Vector3<f64>> = (0..50)
-            .map(|i| nalgebra::Vector3::new(i as f64, (i as f64 * 0.3).sin() * 5.0, i as f64 * 0.2))
+        let poses: Vec<crate::fastslam::Pose> = (0..50)
+            .map(|i| {
+                crate::fastslam::Pose::new(i as f64, (i as f64 * 0.3).sin() * 5.0, i as f64 * 0.2)
+            })
             .collect();
         let gps: Vec<Vector2<f64>> = poses
             .iter()
             .map(|p| {
-                let (s, c) = p.z.sin_cos();
+                let (s, c) = p.theta.sin_cos();
                 truth.apply(&(p.xy() + Vector2::new(c * o.x - s * o.y, s * o.x + c * o.y)))
             })
             .collect();

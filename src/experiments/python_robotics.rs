@@ -54,7 +54,7 @@ pub fn simulate(seed: u64) -> Vec<SimStep> {
         sigma_v: 0.0,
         sigma_omega: 0.0,
     };
-    let (mut truth, mut dr) = (Pose::zeros(), Pose::zeros());
+    let (mut truth, mut dr) = (Pose::ORIGIN, Pose::ORIGIN);
     let mut time = 0.0;
     let mut out = Vec::new();
     while time <= SIM_TIME {
@@ -73,7 +73,8 @@ pub fn simulate(seed: u64) -> Vec<SimStep> {
             let d = Vector2::new(lx - truth.x, ly - truth.y);
             if d.norm() <= MAX_RANGE {
                 let r = d.norm() + 0.3 * randn(&mut rng);
-                let b = wrap_angle(d.y.atan2(d.x) - truth.z) + 2f64.to_radians() * randn(&mut rng);
+                let b =
+                    wrap_angle(d.y.atan2(d.x) - truth.theta) + 2f64.to_radians() * randn(&mut rng);
                 observations.push(Observation::with_id(r, b, id));
             }
         }
@@ -118,7 +119,7 @@ pub fn run_with_sensor(
 ) -> Result<SimTrace, ExperimentError> {
     let steps = simulate(opts.seed);
     let p0 = super::p0_from_gate(&sensor.r, 16.0);
-    let mut slam = FastSlam::new(motion(), sensor, opts.config(p0), Pose::zeros())?;
+    let mut slam = FastSlam::new(motion(), sensor, opts.config(p0), Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x5bd1_e995);
     let mut filter_time = Duration::ZERO;
     let mut est = Vec::with_capacity(steps.len());

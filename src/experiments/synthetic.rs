@@ -178,7 +178,7 @@ pub fn run_once(opts: &FilterOptions, seed: u64) -> Result<SyntheticTrace, Exper
             let d = lm - truth.xy();
             let range = d.norm() + 0.5 * sim.random::<f64>();
             let bearing =
-                wrap_angle(d.y.atan2(d.x) - truth.z + 5f64.to_radians() * sim.random::<f64>());
+                wrap_angle(d.y.atan2(d.x) - truth.theta + 5f64.to_radians() * sim.random::<f64>());
             obs.push(Observation::with_id(range, bearing, id));
         }
         slam.update(&obs, &mut frng);

@@ -167,7 +167,7 @@ pub fn run(
             half_fov: std::f64::consts::FRAC_PI_2,
         });
     }
-    let mut slam = FastSlam::new(motion, sensor, config, Pose::zeros())?;
+    let mut slam = FastSlam::new(motion, sensor, config, Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(opts.seed);
     let t0 = data.inputs[0][0];
     let t_end = params.max_time.map_or(f64::INFINITY, |m| t0 + m);
@@ -239,7 +239,7 @@ pub fn run(
     let rmse = super::metrics::rmse(aligned.iter().copied().zip(gps_used.iter().copied()));
     let (fit_o, offset) = fit_rigid_with_offset(&est_at_gps, &gps_used);
     let rmse_offset = super::metrics::rmse(est_at_gps.iter().zip(&gps_used).map(|(p, g)| {
-        let (s, c) = p.z.sin_cos();
+        let (s, c) = p.theta.sin_cos();
         (
             fit_o.apply(
                 &(p.xy() + Vector2::new(c * offset.x - s * offset.y, s * offset.x + c * offset.y)),

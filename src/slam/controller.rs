@@ -196,7 +196,7 @@ impl Run<'_> {
                 particle: i,
                 x: p.pose.x,
                 y: p.pose.y,
-                heading: p.pose.z,
+                heading: p.pose.theta,
                 weight: *w,
             });
         }
@@ -209,7 +209,7 @@ impl Run<'_> {
             enc_right: d.enc.1,
             x: mean.x,
             y: mean.y,
-            heading: mean.z,
+            heading: mean.theta,
             std: [
                 cov[(0, 0)].max(0.0).sqrt(),
                 cov[(1, 1)].max(0.0).sqrt(),
@@ -271,7 +271,7 @@ impl Run<'_> {
             ended,
             measurements: self.measurements.iter().filter(|m| m.is_some()).count(),
             resamples: self.resamples,
-            pose: PoseOut { x: pose.x, y: pose.y, heading_rad: pose.z },
+            pose: PoseOut { x: pose.x, y: pose.y, heading_rad: pose.theta },
             landmarks,
         };
         RunRecord {

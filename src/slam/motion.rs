@@ -41,7 +41,7 @@ impl MotionModel for SlipDrive {
             };
             // Keep the sampled rotation, shrink the translation.
             let (dx, dy) = (moved.x - pose.x, moved.y - pose.y);
-            return Pose::new(pose.x + f * dx, pose.y + f * dy, wrap_angle(moved.z));
+            return Pose::new(pose.x + f * dx, pose.y + f * dy, wrap_angle(moved.theta));
         }
         moved
     }
@@ -55,7 +55,7 @@ impl MotionModel for SlipDrive {
     /// `E[(d − f d)²] = (1/2 + 1/6) d²` with probability `slip`.
     fn process_noise(&self, pose: &Pose, u: &WheelTravel) -> Matrix3<f64> {
         let d = 0.5 * (u.left + u.right);
-        let phi = pose.z + 0.5 * (u.right - u.left) / self.drive.wheel_base;
+        let phi = pose.theta + 0.5 * (u.right - u.left) / self.drive.wheel_base;
         let v = nalgebra::Vector3::new(phi.cos(), phi.sin(), 0.0);
         self.drive.process_noise(pose, u) + v * v.transpose() * (self.slip * (2.0 / 3.0) * d * d)
     }
@@ -104,6 +104,6 @@ mod tests {
             right: -41.65,
         };
         let p = m.sample(&start, &turn, &mut StdRng::seed_from_u64(1));
-        assert!((p.z + 2.0 * 41.65 / 53.0).abs() < 1e-9 && p.x.abs() < 1e-9);
+        assert!((p.theta + 2.0 * 41.65 / 53.0).abs() < 1e-9 && p.x.abs() < 1e-9);
     }
 }

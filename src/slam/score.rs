@@ -265,7 +265,7 @@ pub fn dead_reckoning(trajectory: &[TrajectoryRow], units: &RobotUnits) -> Vec<(
                 pose = drive.predict(&pose, &u);
             }
             prev = Some((r.enc_left, r.enc_right));
-            (pose.x, pose.y, pose.z)
+            (pose.x, pose.y, pose.theta)
         })
         .collect()
 }
