@@ -31,6 +31,28 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Measure command round trips over a pty (pacing off) and IR evaluation rates.
     Bench(BenchArgs),
+    /// Measure the multi-robot scene's cost per tick against the number of robots.
+    Scale(ScaleArgs),
+}
+
+/// `scale` options.
+#[derive(Debug, Args)]
+pub struct ScaleArgs {
+    /// Robot counts measured.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,8,32")]
+    pub robots: Vec<usize>,
+    /// Balls and cylinders in the arena.
+    #[arg(long, default_value_t = 100)]
+    pub objects: usize,
+    /// Ticks (10 ms of simulated time each) measured per robot count.
+    #[arg(long, default_value_t = 3000)]
+    pub ticks: usize,
+    /// Seed of the robots' commands and noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `bench` options.
@@ -193,6 +215,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Some(Command::Calibrate(args)) => calibrate(&args),
         Some(Command::Bench(args)) => bench(&args),
+        Some(Command::Scale(args)) => scale(&args),
         None => serve(cli.run),
     }
 }
@@ -267,6 +290,36 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             "{rays:>3} ray(s): {rate:>12.0} /s  ({:.2} × the 1-ray rate)",
             rate / base
         );
+    }
+    Ok(())
+}
+
+fn scale(args: &ScaleArgs) -> Result<(), Failure> {
+    use khepera_emulator::scale;
+    let costs = args
+        .robots
+        .iter()
+        .map(|&n| {
+            scale::scene_cost(
+                n.clamp(1, 1000),
+                args.objects,
+                args.ticks.clamp(1, 10_000_000),
+                args.seed,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&costs).unwrap_or_default()
+        );
+    } else {
+        println!(
+            "scene cost per tick, {0} × {0} mm arena, seed {1}:",
+            scale::ARENA_MM,
+            args.seed
+        );
+        print!("{}", scale::table(&costs));
     }
     Ok(())
 }

@@ -7,11 +7,12 @@
 //! * [`robot`]: kinematics, motor controllers, encoders, collisions with wheel slip;
 //! * [`sensors`]: the IR proximity and ambient models (world + pose → readings);
 //! * [`firmware`]: the pure command handler;
+//! * [`scene`]: one world in motion: several robots, pushable balls and cylinders;
 //! * [`session`]: the firmware plus a clock, faults and a truth log, fed with bytes;
 //! * [`shell`]: the pty and TCP servers;
 //! * [`truth`] and [`faults`]: ground-truth files and seeded line faults;
 //! * [`calibrate`]: the report's proximity look-up table; [`bench`](mod@bench): the measurements behind
-//!   `khepera-emu bench`.
+//!   `khepera-emu bench`; [`scale`]: the scene's cost per tick behind `khepera-emu scale`.
 //!
 //! ```
 //! use khepera_emulator::firmware::{Firmware, FirmwareConfig};
@@ -31,6 +32,8 @@ pub mod faults;
 pub mod firmware;
 pub mod pose;
 pub mod robot;
+pub mod scale;
+pub mod scene;
 pub mod sensors;
 pub mod session;
 pub mod shell;

@@ -26,7 +26,7 @@ use crate::pose::Pose;
 use crate::robot::{Robot, RobotParams};
 use crate::sensors::Sensors;
 use crate::time::{SimTime, MS};
-use crate::world::World;
+use crate::world::{Surroundings, World};
 
 /// The motor control period (spec 3: 10 ms).
 pub const TICK: SimTime = 10 * MS;
@@ -105,8 +105,21 @@ impl Firmware {
 
     /// Like [`Firmware::new`] with a shared world.
     pub fn with_world(world: Arc<World>, config: FirmwareConfig, seed: u64) -> Firmware {
-        let robot = Robot::new(world.start(), config.robot);
-        let mut fw = Firmware {
+        let start = world.start();
+        let mut fw = Firmware::unsensed(world, start, config, seed);
+        fw.sense();
+        fw
+    }
+
+    /// A robot at `pose`, powered on at time 0, before its first sensor reading.
+    pub(crate) fn unsensed(
+        world: Arc<World>,
+        pose: Pose,
+        config: FirmwareConfig,
+        seed: u64,
+    ) -> Firmware {
+        let robot = Robot::new(pose, config.robot);
+        Firmware {
             world,
             config,
             robot,
@@ -120,9 +133,7 @@ impl Firmware {
             bus: [0; 64],
             gains: Gains::default(),
             baud_request: None,
-        };
-        fw.sense();
-        fw
+        }
     }
 
     /// The banner's bytes (what power-on and `restart` print).
@@ -152,7 +163,7 @@ impl Firmware {
                 self.next_tick = t - t % TICK + TICK;
                 break;
             }
-            self.robot.tick(&self.world, &mut self.rng);
+            self.robot.tick(&*self.world, &mut self.rng);
             let at = self.next_tick;
             self.next_tick += TICK;
             if at == boundary {
@@ -173,10 +184,54 @@ impl Firmware {
     }
 
     fn sense_at(&mut self, boundary: SimTime) {
+        let world = Arc::clone(&self.world);
+        self.sense_with(boundary, &*world, &*world);
+    }
+
+    /// Takes the sensor reading of `boundary`: proximity among `around`, ambient light past
+    /// `sight`.
+    pub(crate) fn sense_with(
+        &mut self,
+        boundary: SimTime,
+        around: &impl Surroundings,
+        sight: &impl Surroundings,
+    ) {
         let s = &self.config.sensors;
-        self.proximity = s.proximity(&self.world, self.robot.pose, &mut self.rng);
-        self.ambient = s.ambient(&self.world, self.robot.pose, &mut self.rng);
+        let pose = self.robot.pose;
+        self.proximity = s.proximity(around, pose, &mut self.rng);
+        self.ambient = s.ambient_with(self.world.lights(), sight, pose, &mut self.rng);
         self.sensed_at = Some(boundary);
+    }
+
+    /// The boundary of the last sensor reading taken.
+    pub(crate) fn sensed_at(&self) -> Option<SimTime> {
+        self.sensed_at
+    }
+
+    /// Sets simulated time to `t` (never backwards) without running anything: a
+    /// [`Scene`](crate::scene::Scene) runs the robot.
+    pub(crate) fn set_now(&mut self, t: SimTime) {
+        self.now = self.now.max(t);
+    }
+
+    /// The shared world.
+    pub(crate) fn shared_world(&self) -> Arc<World> {
+        Arc::clone(&self.world)
+    }
+
+    /// When the next control tick is due.
+    pub(crate) fn next_tick(&self) -> SimTime {
+        self.next_tick
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FirmwareConfig {
+        &self.config
+    }
+
+    /// The robot and the firmware's random source, for a scene to run them.
+    pub(crate) fn parts(&mut self) -> (&mut Robot, &mut StdRng) {
+        (&mut self.robot, &mut self.rng)
     }
 
     /// Simulated time now.

@@ -4,23 +4,27 @@ use rand::rngs::StdRng;
 use rand::RngExt;
 
 use super::Robot;
-use crate::world::World;
+use crate::world::Surroundings;
 
 /// Bisection steps used to find how far a blocked translation can go.
 const BISECTIONS: usize = 8;
 
-/// Moves the robot by the planned wheel rotations (pulses); returns what the encoders count.
-///
-/// The wheel rotation splits into a spin part (the body turns in place, never blocked: the body
-/// is a disc) and a translation part. A translation that would put the body into a wall goes as
-/// far as it can, then slides along x or y; the encoders count the spin fully, and of the
-/// translation the fraction actually travelled plus 10–20 % of wheel slip (KiKS, spec 6.7).
-pub(super) fn drive(
-    robot: &mut Robot,
-    world: &World,
-    planned: [f64; 2],
-    rng: &mut StdRng,
-) -> [f64; 2] {
+/// Where one tick's wheel rotations would take the body if nothing were in the way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Intent {
+    /// Translation, world frame, mm.
+    pub dx: f64,
+    /// Translation, world frame, mm.
+    pub dy: f64,
+    /// Signed length of the translation along the mid-tick heading, mm.
+    pub ds: f64,
+    /// Rotation, radians.
+    pub dtheta: f64,
+}
+
+/// The body's free motion for the planned wheel rotations (pulses), with the odometry errors
+/// (gain error, and one travel-noise draw per moving wheel when enabled).
+pub(crate) fn intend(robot: &Robot, planned: [f64; 2], rng: &mut StdRng) -> Intent {
     let p = robot.params;
     let k = p.units.mm_per_pulse;
     let mut travel = [
@@ -34,9 +38,45 @@ pub(super) fn drive(
     }
     let dtheta = (travel[1] - travel[0]) / p.units.wheel_base_mm;
     let ds = (travel[0] + travel[1]) / 2.0;
-    let radius = p.units.body_diameter_mm / 2.0;
     let heading = robot.pose.theta + dtheta / 2.0;
-    let (dx, dy) = (ds * heading.cos(), ds * heading.sin());
+    Intent {
+        dx: ds * heading.cos(),
+        dy: ds * heading.sin(),
+        ds,
+        dtheta,
+    }
+}
+
+/// What the encoders count when a translation was blocked and only `moved` (0..1) of it was
+/// travelled: the spin fully, of the translation `moved` plus 10–20 % of wheel slip (one draw).
+pub(crate) fn count_blocked(
+    robot: &Robot,
+    planned: [f64; 2],
+    moved: f64,
+    rng: &mut StdRng,
+) -> [f64; 2] {
+    let p = robot.params;
+    let slip = rng.random_range(p.slip.0..=p.slip.1);
+    let fraction = (moved + slip).min(1.0);
+    let spin = (planned[1] - planned[0]) / 2.0;
+    let trans = (planned[0] + planned[1]) / 2.0;
+    [trans * fraction - spin, trans * fraction + spin]
+}
+
+/// Moves the robot by the planned wheel rotations (pulses); returns what the encoders count.
+///
+/// The wheel rotation splits into a spin part (the body turns in place, never blocked: the body
+/// is a disc) and a translation part. A translation that would put the body into a wall goes as
+/// far as it can, then slides along x or y; the encoders count the spin fully, and of the
+/// translation the fraction actually travelled plus 10–20 % of wheel slip (KiKS, spec 6.7).
+pub(super) fn drive(
+    robot: &mut Robot,
+    around: &impl Surroundings,
+    planned: [f64; 2],
+    rng: &mut StdRng,
+) -> [f64; 2] {
+    let Intent { dx, dy, ds, dtheta } = intend(robot, planned, rng);
+    let radius = robot.params.units.body_diameter_mm / 2.0;
     let (x0, y0) = (robot.pose.x, robot.pose.y);
     robot.pose.theta += dtheta;
     robot.collided = false;
@@ -45,7 +85,7 @@ pub(super) fn drive(
     }
     let key = [x0, y0, dx, dy];
     let stuck = robot.blocked == Some(key);
-    if !stuck && world.disc_is_free(x0 + dx, y0 + dy, radius) {
+    if !stuck && around.disc_is_free(x0 + dx, y0 + dy, radius) {
         robot.pose.x += dx;
         robot.pose.y += dy;
         robot.blocked = None;
@@ -55,17 +95,13 @@ pub(super) fn drive(
     let (x, y) = if stuck {
         (x0, y0)
     } else {
-        blocked_move(world, (x0, y0), (dx, dy), radius)
+        blocked_move(around, (x0, y0), (dx, dy), radius)
     };
     robot.blocked = (x == x0 && y == y0).then_some(key);
     robot.pose.x = x;
     robot.pose.y = y;
     let moved = ((x - x0).powi(2) + (y - y0).powi(2)).sqrt() / ds.abs();
-    let slip = rng.random_range(p.slip.0..=p.slip.1);
-    let fraction = (moved + slip).min(1.0);
-    let spin = (planned[1] - planned[0]) / 2.0;
-    let trans = (planned[0] + planned[1]) / 2.0;
-    [trans * fraction - spin, trans * fraction + spin]
+    count_blocked(robot, planned, moved, rng)
 }
 
 /// A standard normal draw (Box–Muller).
@@ -75,9 +111,14 @@ fn gaussian(rng: &mut StdRng) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
-/// Where a blocked translation from `from` by `d` ends: as far along it as the body can go,
-/// then sliding along x or y for the rest.
-fn blocked_move(world: &World, from: (f64, f64), d: (f64, f64), radius: f64) -> (f64, f64) {
+/// Where a blocked translation from `from` by `d` ends: as far along it as a disc of `radius`
+/// can go, then sliding along x or y for the rest.
+pub(crate) fn blocked_move(
+    world: &impl Surroundings,
+    from: (f64, f64),
+    d: (f64, f64),
+    radius: f64,
+) -> (f64, f64) {
     let ((x0, y0), (dx, dy)) = (from, d);
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     for _ in 0..BISECTIONS {
@@ -105,6 +146,7 @@ mod tests {
     use super::*;
     use crate::pose::Pose;
     use crate::robot::RobotParams;
+    use crate::world::World;
 
     #[test]
     fn travel_noise_spreads_the_pose_but_not_the_counts() {

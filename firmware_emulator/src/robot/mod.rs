@@ -1,7 +1,7 @@
 //! The robot model: two wheels with their controllers, differential-drive kinematics and the
 //! body colliding with walls (spec 4.1, 6.7 and 7).
 
-mod body;
+pub(crate) mod body;
 pub mod motor;
 
 use khepera_protocol::RobotUnits;
@@ -10,7 +10,7 @@ use rand::rngs::StdRng;
 pub use motor::{Drive, MotorParams, Wheel};
 
 use crate::pose::Pose;
-use crate::world::World;
+use crate::world::Surroundings;
 
 /// The robot's physical parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,11 +76,26 @@ impl Robot {
     }
 
     /// One 10 ms control tick: controllers, kinematics, collisions, encoders.
-    pub fn tick(&mut self, world: &World, rng: &mut StdRng) {
+    pub fn tick(&mut self, around: &impl Surroundings, rng: &mut StdRng) {
+        let planned = self.plan();
+        let counted = body::drive(self, around, planned, rng);
+        self.count(counted);
+    }
+
+    /// The controllers' wheel rotations for this tick, pulses (left, right).
+    pub(crate) fn plan(&mut self) -> [f64; 2] {
         let motor = self.params.motor;
-        let planned = [self.wheels[0].plan(&motor), self.wheels[1].plan(&motor)];
-        let counted = body::drive(self, world, planned, rng);
+        [self.wheels[0].plan(&motor), self.wheels[1].plan(&motor)]
+    }
+
+    /// The encoders count this tick's rotations (pulses).
+    pub(crate) fn count(&mut self, counted: [f64; 2]) {
         self.wheels[0].apply(counted[0]);
         self.wheels[1].apply(counted[1]);
+    }
+
+    /// The body's radius, mm.
+    pub fn radius(&self) -> f64 {
+        self.params.units.body_diameter_mm / 2.0
     }
 }

@@ -11,7 +11,7 @@ use rand::RngExt;
 use super::response::ambient_curve;
 use super::Mount;
 use crate::pose::Pose;
-use crate::world::World;
+use crate::world::{Light, Surroundings};
 
 /// Ambient model parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,7 +41,12 @@ impl Default for AmbientParams {
 }
 
 impl AmbientParams {
-    fn visible(&self, world: &World, (x0, y0): (f64, f64), (x1, y1): (f64, f64)) -> bool {
+    fn visible(
+        &self,
+        world: &impl Surroundings,
+        (x0, y0): (f64, f64),
+        (x1, y1): (f64, f64),
+    ) -> bool {
         let d = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt();
         let n = (d / self.sight_step_mm.max(0.5)).ceil() as usize;
         (1..n).all(|k| {
@@ -50,15 +55,23 @@ impl AmbientParams {
         })
     }
 
-    /// One noisy reading of the sensor at `mount` on a robot at `pose`.
-    pub fn reading(&self, world: &World, pose: Pose, mount: &Mount, rng: &mut StdRng) -> u16 {
+    /// One noisy reading of the sensor at `mount` on a robot at `pose`, among `lights` seen past
+    /// what `sight` holds.
+    pub fn reading(
+        &self,
+        lights: &[Light],
+        sight: &impl Surroundings,
+        pose: Pose,
+        mount: &Mount,
+        rng: &mut StdRng,
+    ) -> u16 {
         let mut v = self.dark + rng.random_range(0.0..=self.dark_spread);
         let (sx, sy) = pose.to_world(mount.x, mount.y);
         let axis = pose.theta + mount.direction;
-        for light in world.lights() {
+        for light in lights {
             let (dx, dy) = (light.x - sx, light.y - sy);
             let d = (dx * dx + dy * dy).sqrt();
-            if !self.visible(world, (sx, sy), (light.x, light.y)) {
+            if !self.visible(sight, (sx, sy), (light.x, light.y)) {
                 continue;
             }
             let a = crate::pose::wrap_angle(dy.atan2(dx) - axis).abs();

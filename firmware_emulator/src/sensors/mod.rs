@@ -23,7 +23,7 @@ pub use response::{ambient_curve, proximity_curve};
 use rand::rngs::StdRng;
 
 use crate::pose::Pose;
-use crate::world::World;
+use crate::world::{Light, Surroundings, World};
 
 /// Where each sensor sits on the body circle, degrees counter-clockwise from forward (KiKS
 /// `KIKS_PROXIMITY_POSITIONS`, spec 4.2 and 6.4).
@@ -79,20 +79,35 @@ impl Sensors {
     }
 
     /// Noise-free proximity values (0..1023, fractional) of the 8 sensors at `pose`.
-    pub fn proximity_expected(&self, world: &World, pose: Pose) -> [f64; 8] {
-        std::array::from_fn(|i| self.proximity.expected(world, pose, &self.mounts[i]))
+    pub fn proximity_expected(&self, around: &impl Surroundings, pose: Pose) -> [f64; 8] {
+        std::array::from_fn(|i| self.proximity.expected(around, pose, &self.mounts[i]))
     }
 
     /// One noisy proximity reading of the 8 sensors (the N reply).
-    pub fn proximity(&self, world: &World, pose: Pose, rng: &mut StdRng) -> [u16; 8] {
+    pub fn proximity(&self, around: &impl Surroundings, pose: Pose, rng: &mut StdRng) -> [u16; 8] {
         std::array::from_fn(|i| {
-            let v = self.proximity.expected(world, pose, &self.mounts[i]);
+            let v = self.proximity.expected(around, pose, &self.mounts[i]);
             self.proximity.noisy(v, rng)
         })
     }
 
-    /// One noisy ambient reading of the 8 sensors (the O reply; ≈ 500 in the dark).
+    /// One noisy ambient reading of the 8 sensors (the O reply; ≈ 500 in the dark), the world's
+    /// walls and objects casting shadows.
     pub fn ambient(&self, world: &World, pose: Pose, rng: &mut StdRng) -> [u16; 8] {
-        std::array::from_fn(|i| self.ambient.reading(world, pose, &self.mounts[i], rng))
+        self.ambient_with(world.lights(), world, pose, rng)
+    }
+
+    /// Like [`Sensors::ambient`], with `lights` seen past whatever `sight` holds.
+    pub fn ambient_with(
+        &self,
+        lights: &[Light],
+        sight: &impl Surroundings,
+        pose: Pose,
+        rng: &mut StdRng,
+    ) -> [u16; 8] {
+        std::array::from_fn(|i| {
+            self.ambient
+                .reading(lights, sight, pose, &self.mounts[i], rng)
+        })
     }
 }

@@ -21,7 +21,7 @@ use rand::RngExt;
 use super::response::proximity_curve;
 use super::Mount;
 use crate::pose::Pose;
-use crate::world::World;
+use crate::world::Surroundings;
 
 /// Proximity model parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,7 +65,7 @@ impl Default for ProximityParams {
 impl ProximityParams {
     /// Distance from (x, y) along angle `a` to the first non-free cell within range, with its
     /// grey; `None` when nothing is within range.
-    pub fn cast(&self, world: &World, x: f64, y: f64, a: f64) -> Option<(f64, u8)> {
+    pub fn cast(&self, world: &impl Surroundings, x: f64, y: f64, a: f64) -> Option<(f64, u8)> {
         let (s, c) = a.sin_cos();
         let step = self.step_mm.max(1.0);
         let samples = (self.range_mm / step).floor() as usize;
@@ -93,8 +93,11 @@ impl ProximityParams {
     }
 
     /// The noise-free reading of the sensor at `mount` on a robot at `pose`.
-    pub fn expected(&self, world: &World, pose: Pose, mount: &Mount) -> f64 {
+    pub fn expected(&self, world: &impl Surroundings, pose: Pose, mount: &Mount) -> f64 {
         let (sx, sy) = pose.to_world(mount.x, mount.y);
+        if world.clear_within(sx, sy, self.range_mm) {
+            return self.residual; // no ray can hit anything
+        }
         let base = pose.theta + mount.direction;
         let spread = self.spread_deg.to_radians();
         let n = self.rays.max(1);
@@ -167,6 +170,40 @@ mod tests {
             let near = s.proximity(&w, Pose::new(650.0 - 38.0, 250.0, 0.0), &mut rng);
             assert!(near[2] > 900 && near[3] > 900, "{near:?}");
         }
+    }
+
+    /// The world without the free-space shortcut.
+    struct NoShortcut(World);
+
+    impl crate::world::Surroundings for NoShortcut {
+        fn colour_at(&self, x: f64, y: f64) -> u8 {
+            self.0.colour_at(x, y)
+        }
+        fn disc_is_free(&self, x: f64, y: f64, radius: f64) -> bool {
+            self.0.disc_is_free(x, y, radius)
+        }
+    }
+
+    #[test]
+    fn the_free_space_shortcut_changes_no_reading() {
+        let world = World::load("fig15").unwrap();
+        let full = NoShortcut(world.clone());
+        let s = Sensors::default();
+        let mut shortcuts = 0;
+        for i in 0..400 {
+            let pose = Pose::new(
+                40.0 + (i % 20) as f64 * 37.0,
+                40.0 + (i / 20) as f64 * 37.0,
+                i as f64 * 0.7,
+            );
+            let (a, b) = (
+                s.proximity_expected(&world, pose),
+                s.proximity_expected(&full, pose),
+            );
+            assert_eq!(a, b, "{pose:?}");
+            shortcuts += a.iter().filter(|&&v| v == 30.0).count();
+        }
+        assert!(shortcuts > 1000, "{shortcuts}");
     }
 
     #[test]

@@ -1,9 +1,11 @@
 //! The KiKS ARENA text matrix: whitespace-separated integers, one matrix row a line.
 //!
 //! Codes (spec 6.3): `0` free, `1` wall, `2` light source, `3` ball, `4` cylinder, a negative
-//! value = the robot's start cell with heading `|value|` degrees. Lines starting with `#` are
-//! comments. Each 4-connected group of 2, 3, 4 or negative cells is one light, object or start
-//! position, placed at the group's centre.
+//! value = a robot's start cell with heading `|value|` degrees. Lines starting with `#` are
+//! comments. Each 4-connected group of 2, 3, 4 or equal negative cells is one light, object or
+//! start position, placed at the group's centre. Several start groups place several robots:
+//! robot 1 on the group whose first cell comes first in row-major order (top row first, left to
+//! right), robot 2 on the next, and so on.
 
 use std::path::Path;
 
@@ -117,18 +119,12 @@ pub(crate) fn from_codes(name: &str, width: usize, height: usize, codes: &[i32])
             c => starts.push(Pose::new(x, y, f64::from(-c).to_radians())),
         }
     }
-    if starts.len() > 1 {
-        return Err(EmuError::World(format!(
-            "{} robot start positions (negative cells); exactly one or none is allowed",
-            starts.len()
-        )));
-    }
-    let start = starts.pop().unwrap_or(Pose::new(
+    let first = starts.first().copied().unwrap_or(Pose::new(
         width as f64 / 2.0,
         height as f64 / 2.0,
         std::f64::consts::FRAC_PI_2,
     ));
-    World::from_cells(name, width, height, &cells, lights, objects, start)
+    Ok(World::from_cells(name, width, height, &cells, lights, objects, first)?.with_starts(starts))
 }
 
 struct Group {
@@ -218,9 +214,43 @@ mod tests {
         assert_eq!(w.lights(), &[Light { x: 20.5, y: 109.5 }]);
         assert_eq!(w.objects().len(), 1);
         assert_eq!(w.colour_at(50.5, 69.5), CYLINDER_GREY);
+        assert_eq!(
+            w.grid().colour_at(50.5, 69.5),
+            0,
+            "objects are not in the wall grid"
+        );
         let s = w.start();
         assert!((s.x - 9.5).abs() < 1e-9 && (s.y - 20.5).abs() < 1e-9);
         assert!((s.theta - 270f64.to_radians()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn several_start_cells_place_robots_in_row_major_order() {
+        let text = matrix(
+            120,
+            150,
+            &[
+                (80, 10, -90),
+                (20, 100, -180),
+                (20, 101, -180),
+                (80, 120, -45),
+            ],
+        );
+        let w = parse_arena("t", &text).unwrap();
+        let got: Vec<(f64, f64, f64)> = w
+            .starts()
+            .iter()
+            .map(|p| (p.x, p.y, p.theta.to_degrees().round()))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                (101.0, 99.5, 180.0),
+                (10.5, 39.5, 90.0),
+                (120.5, 39.5, 45.0)
+            ]
+        );
+        assert_eq!(w.start(), w.starts()[0]);
     }
 
     #[test]
@@ -232,10 +262,6 @@ mod tests {
             (ragged, "row has 2 values"),
             (matrix(50, 100, &[]), "below the minimum"),
             ("0 x\n".into(), "not an integer"),
-            (
-                matrix(100, 100, &[(1, 1, -90), (50, 50, -90)]),
-                "2 robot start",
-            ),
         ];
         for (text, want) in cases {
             let err = parse_arena("t", &text).unwrap_err().to_string();

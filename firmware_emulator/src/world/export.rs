@@ -87,16 +87,6 @@ pub const FRAME: &str = "x = column - 0.5, y = height - row + 0.5 for the centre
 pub(super) fn export(world: &World) -> ObstacleExport {
     let grid = world.grid();
     let (width, height) = (grid.width(), grid.height());
-    let round_objects = World::from_cells(
-        "bare",
-        width,
-        height,
-        &vec![0; width * height],
-        vec![],
-        world.objects().to_vec(),
-        world.start(),
-    )
-    .ok();
     // Runs of equal grey per row, merged downwards with identical runs of the row above.
     let mut open: Vec<(usize, usize, u8, usize)> = Vec::new(); // (c0, c1, grey, first row)
     let mut rects = Vec::new();
@@ -115,10 +105,7 @@ pub(super) fn export(world: &World) -> ObstacleExport {
             let mut col = 0;
             while col < width {
                 let g = grid.arena_cell(row, col);
-                let is_object = round_objects
-                    .as_ref()
-                    .is_some_and(|w| w.grid().arena_cell(row, col) != 0);
-                if g == 0 || is_object {
+                if g == 0 {
                     col += 1;
                     continue;
                 }

@@ -14,6 +14,14 @@
 //!   `row −= sin θ`), so `−270` faces down the matrix (towards larger row numbers), which is −y.
 //!
 //! The border occupies `x < 0`, `x ≥ width`, `y < 0` and `y ≥ height`.
+//!
+//! # Static and moving things
+//!
+//! The grid holds the walls only. Balls and cylinders are discs beside it: a [`World`] alone
+//! (what a lone [`Firmware`](crate::firmware::Firmware) lives in) treats them as fixed obstacles
+//! at their ARENA places ([`World::colour_at`], [`World::disc_is_free`]); a
+//! [`Scene`](crate::scene::Scene) moves them and sees them where they are, through
+//! [`Surroundings`].
 
 mod arena;
 mod builtin;
@@ -21,10 +29,12 @@ mod distance;
 mod export;
 mod grid;
 mod image;
+mod surroundings;
 
 pub use arena::parse_arena;
 pub use export::{ObstacleExport, RectMm};
 pub use grid::Grid;
+pub use surroundings::{Surroundings, Walls};
 
 use crate::pose::Pose;
 
@@ -58,7 +68,8 @@ pub struct Light {
     pub y: f64,
 }
 
-/// A round object painted into the world (ARENA codes 3 and 4). Objects do not move here.
+/// A round object (ARENA codes 3 and 4): fixed in a lone [`World`], pushed about in a
+/// [`Scene`](crate::scene::Scene).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoundObject {
     /// Centre x, mm.
@@ -71,20 +82,20 @@ pub struct RoundObject {
     pub grey: u8,
 }
 
-/// A world the robot lives in: the colour grid (0 = free), lights, objects and a start pose.
+/// A world the robot lives in: the wall grid (0 = free), lights, objects and start poses.
 #[derive(Debug, Clone)]
 pub struct World {
     name: String,
     grid: Grid,
     lights: Vec<Light>,
     objects: Vec<RoundObject>,
-    start: Pose,
+    starts: Vec<Pose>,
 }
 
 impl World {
     /// A world from an arena colour matrix (row-major, `height` rows of `width` cells, row 1
     /// first; 0 = free, any other value = a wall of that grey), lights, objects and a start pose.
-    /// The 128 mm border is added around it.
+    /// The 128 mm border is added around it. More start poses: [`World::with_starts`].
     pub fn from_cells(
         name: impl Into<String>,
         width: usize,
@@ -107,16 +118,21 @@ impl World {
                 grid.set_arena(row, col, cells[row * width + col]);
             }
         }
-        for o in &objects {
-            grid.paint_disc(o.x, o.y, o.radius, o.grey);
-        }
         Ok(World {
             name: name.into(),
             grid,
             lights,
             objects,
-            start,
+            starts: vec![start],
         })
+    }
+
+    /// The same world with these start poses (robot 1 first); an empty list keeps the old ones.
+    pub fn with_starts(mut self, starts: Vec<Pose>) -> World {
+        if !starts.is_empty() {
+            self.starts = starts;
+        }
+        self
     }
 
     /// A built-in world (`empty`, `fig11`, `fig15`) or a world file (ARENA text matrix, or a
@@ -157,7 +173,7 @@ impl World {
         self.grid.height()
     }
 
-    /// The colour grid.
+    /// The wall grid (objects are not in it).
     pub fn grid(&self) -> &Grid {
         &self.grid
     }
@@ -172,20 +188,41 @@ impl World {
         &self.objects
     }
 
-    /// The robot's start pose.
+    /// The first robot's start pose.
     pub fn start(&self) -> Pose {
-        self.start
+        self.starts[0]
     }
 
-    /// The grey level at world point (x, y): 0 = free, anything else a wall (outside the grid:
-    /// a wall).
+    /// Every start pose, robot 1 first (ARENA start cells in row-major order; never empty).
+    pub fn starts(&self) -> &[Pose] {
+        &self.starts
+    }
+
+    /// The walls alone, without the objects.
+    pub fn walls(&self) -> Walls<'_> {
+        Walls(&self.grid)
+    }
+
+    /// The grey level at world point (x, y): 0 = free, anything else a wall or an object at its
+    /// ARENA place (outside the grid: a wall).
     pub fn colour_at(&self, x: f64, y: f64) -> u8 {
-        self.grid.colour_at(x, y)
+        match self.grid.colour_at(x, y) {
+            0 => self
+                .objects
+                .iter()
+                .find(|o| (o.x - x).powi(2) + (o.y - y).powi(2) <= o.radius * o.radius)
+                .map_or(0, |o| o.grey),
+            wall => wall,
+        }
     }
 
-    /// True when a disc of `radius` mm centred at (x, y) touches no wall.
+    /// True when a disc of `radius` mm centred at (x, y) touches no wall and no object.
     pub fn disc_is_free(&self, x: f64, y: f64, radius: f64) -> bool {
         self.grid.disc_is_free(x, y, radius)
+            && self.objects.iter().all(|o| {
+                let reach = o.radius + radius;
+                (o.x - x).powi(2) + (o.y - y).powi(2) > reach * reach
+            })
     }
 
     /// The world's obstacles, as rectangles and circles for scoring (see [`ObstacleExport`]).
