@@ -243,7 +243,7 @@ fn bad_plans_and_flags_give_clear_errors() {
     let bad = bad.to_str().unwrap();
     let bad_table = bad_table.to_str().unwrap();
     // (arguments after `slam --port /nonexistent`, fragments the error must contain)
-    let cases: [(&[&str], &[&str]); 6] = [
+    let cases: [(&[&str], &[&str]); 8] = [
         (&["--plan", bad], &["bad.plan:2", "not left or right"]),
         (&["--plan", "nowhere"], &["unknown plan", "fig11, fig15"]),
         (&["--sensor-model", "lookup"], &["needs --table"]),
@@ -256,6 +256,8 @@ fn bad_plans_and_flags_give_clear_errors() {
             &["--resample", "sometimes"],
             &["invalid value", "sometimes"],
         ),
+        (&["--resample", "always,never"], &["takes one mode"]),
+        (&["--association", "known"], &["no landmark ids", "use ml"]),
     ];
     for (args, fragments) in cases {
         let out = Command::new(khepera_binary())

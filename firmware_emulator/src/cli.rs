@@ -122,7 +122,8 @@ pub struct RunArgs {
     /// Publish a symlink to the pty slave here (replaced atomically, removed on exit).
     #[arg(long, value_name = "PATH")]
     pub link: Option<PathBuf>,
-    /// Seed of all randomness (sensor noise, wheel slip, faults); printed when chosen at random.
+    /// Seed of all randomness (sensor noise, wheel slip, faults) [default: chosen at random and
+    /// printed on stderr].
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
     /// How simulated time advances.
@@ -153,7 +154,8 @@ pub struct RunArgs {
     /// count, e.g. 0.02.
     #[arg(long, value_name = "SIGMA", default_value_t = 0.0)]
     pub odometry_noise: f64,
-    /// Per-wheel odometry gain error, e.g. 0.01,-0.01 (each wheel travels (1+e) times its count).
+    /// Per-wheel odometry gain error, e.g. 0.01,-0.01 (each wheel travels (1+e) times its count)
+    /// [default: 0,0, an exact robot].
     #[arg(long, value_name = "L,R", allow_hyphen_values = true)]
     pub odometry_error: Option<String>,
     /// More logs on stderr (-v info, -vv debug: every line in and out).

@@ -17,7 +17,7 @@ pub struct Args {
     /// The connection.
     #[command(flatten)]
     pub connection: Connection,
-    /// History file (default `~/.khepera_history`).
+    /// History file [default: ~/.khepera_history].
     #[arg(long)]
     pub history: Option<PathBuf>,
     /// Do not send `D,0,0` when leaving.

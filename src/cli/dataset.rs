@@ -2,98 +2,26 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
-use clap::{Args as ClapArgs, Subcommand, ValueEnum};
+use clap::{Args as ClapArgs, Subcommand};
 
+use super::filter::FilterArgs;
 use khepera::experiments::{
     bailey, plot_sim, python_robotics, victoria_park, FilterOptions, SimReport,
 };
-use khepera::fastslam::{Algorithm, Association, RangeBearing, ResampleMode};
+use khepera::fastslam::{Association, RangeBearing, ResampleMode, Unicycle};
 
-/// Which FastSLAM.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum AlgorithmArg {
-    /// FastSLAM 1.0.
-    Fastslam1,
-    /// FastSLAM 2.0.
-    Fastslam2,
-}
-
-/// Which data association.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum AssociationArg {
-    /// The simulator's landmark ids.
-    Known,
-    /// Maximum likelihood with a new-landmark likelihood (unknown association).
-    Ml,
-}
-
-/// Filter options shared by the experiments.
+/// The output flags of the experiments.
 #[derive(Debug, Clone, ClapArgs)]
-pub struct FilterArgs {
-    /// Number of particles (default: the scenario's).
-    #[arg(long)]
-    pub particles: Option<usize>,
-    /// FastSLAM variant.
-    #[arg(long, value_enum, default_value_t = AlgorithmArg::Fastslam1)]
-    pub algorithm: AlgorithmArg,
-    /// Resampling: `always`, `never` or `neff:F` (when the effective sample size < F·M;
-    /// default: the scenario's threshold).
-    #[arg(long)]
-    pub resample: Option<String>,
-    /// Seed of all random draws.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+pub struct OutputArgs {
     /// Print one JSON object on stdout instead of the human summary.
     #[arg(long)]
     pub json: bool,
-    /// Directory for the SVG plots (default `out/<scenario>`).
+    /// Directory for the SVG plots [default: out/<scenario>].
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
 
-/// Parses `always`, `never`, `neff:F`.
-pub fn parse_resample(s: &str) -> anyhow::Result<ResampleMode> {
-    match s {
-        "always" => Ok(ResampleMode::Always),
-        "never" => Ok(ResampleMode::Never),
-        _ => {
-            let f = s
-                .strip_prefix("neff:")
-                .and_then(|f| f.parse::<f64>().ok())
-                .filter(|f| (0.0..=1.0).contains(f))
-                .with_context(|| {
-                    format!("--resample {s:?}: want always, never or neff:F with F in 0..=1")
-                })?;
-            Ok(ResampleMode::EffectiveBelow(f))
-        }
-    }
-}
-
-impl FilterArgs {
-    /// The runner options with the scenario's defaults filled in.
-    pub fn options(
-        &self,
-        particles: usize,
-        resample: f64,
-        association: Association,
-    ) -> anyhow::Result<FilterOptions> {
-        let resample = match &self.resample {
-            Some(s) => parse_resample(s)?,
-            None => ResampleMode::EffectiveBelow(resample),
-        };
-        Ok(FilterOptions {
-            particles: self.particles.unwrap_or(particles),
-            algorithm: match self.algorithm {
-                AlgorithmArg::Fastslam1 => Algorithm::FastSlam1,
-                AlgorithmArg::Fastslam2 => Algorithm::FastSlam2,
-            },
-            association,
-            resample,
-            seed: self.seed,
-        })
-    }
-
+impl OutputArgs {
     /// The plot directory.
     pub fn out_dir(&self, name: &str) -> PathBuf {
         self.out
@@ -102,15 +30,50 @@ impl FilterArgs {
     }
 }
 
-fn default_data(name: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data")).join(name)
+/// The runner options from the filter flags, with the scenario's particle count and resampling
+/// threshold where a flag has no default (Bailey's config.ini).
+pub fn options(
+    filter: &FilterArgs,
+    particles: usize,
+    resample: f64,
+    association: Association,
+) -> anyhow::Result<FilterOptions> {
+    Ok(FilterOptions {
+        particles: filter.particles_or(particles)?,
+        algorithm: filter.algorithm.algorithm(),
+        association,
+        resample: filter.resample_or(ResampleMode::EffectiveBelow(resample))?,
+        seed: filter.seed.unwrap_or(1),
+    })
 }
 
-fn association(a: AssociationArg) -> Association {
-    match a {
-        AssociationArg::Known => Association::Known,
-        AssociationArg::Ml => Association::MaximumLikelihood,
+/// Checks that each named standard deviation is a positive number.
+fn positive(values: &[(&str, f64)]) -> anyhow::Result<()> {
+    for (name, v) in values {
+        if !(*v > 0.0 && v.is_finite()) {
+            anyhow::bail!("--{name} {v} must be a positive number");
+        }
     }
+    Ok(())
+}
+
+/// The `--data` default: `data/<name>` under the working directory, else under the repository
+/// the executable was built in (`target/<profile>/khepera` → the repository root), so that both
+/// `cargo run` and `target/release/khepera` from the repository root find the data sets.
+fn default_data(name: &str) -> PathBuf {
+    let relative = Path::new("data").join(name);
+    if relative.is_dir() {
+        return relative;
+    }
+    std::env::current_exe()
+        .ok()
+        .and_then(|exe| {
+            exe.ancestors()
+                .skip(1)
+                .map(|dir| dir.join(&relative))
+                .find(|candidate| candidate.is_dir())
+        })
+        .unwrap_or(relative)
 }
 
 /// Arguments of `khepera dataset`.
@@ -134,31 +97,40 @@ pub enum Dataset {
 
 /// `khepera dataset victoria-park`.
 #[derive(Debug, ClapArgs)]
+#[command(
+    mut_arg("particles", |a| a.default_value("100")),
+    mut_arg("resample", |a| a.default_value("neff:0.75")),
+    mut_arg("association", |a| a.help("Data association (the trees carry no ids: ml only)"))
+)]
 pub struct VictoriaParkArgs {
-    /// Directory with inputs.dat, measurements.dat, gps.dat.
-    #[arg(long, default_value_os_t = default_data("victoria-park"))]
-    pub data: PathBuf,
+    /// Directory with inputs.dat, measurements.dat, gps.dat [default: data/victoria-park in the
+    /// working directory or the repository of the executable].
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Filter options.
     #[command(flatten)]
     pub filter: FilterArgs,
-    /// Only the first SECONDS of the recording.
+    /// Output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// Only the first SECONDS of the recording [default: all of it].
     #[arg(long)]
     pub max_time: Option<f64>,
     /// Squared Mahalanobis distance at which a new landmark becomes more likely than a match.
-    #[arg(long, default_value_t = 16.0)]
+    #[arg(long, default_value_t = victoria_park::VpParams::default().new_landmark_d2)]
     pub new_landmark_d2: f64,
-    /// Speed noise std, m/s (default √0.2).
-    #[arg(long)]
-    pub sigma_v: Option<f64>,
-    /// Steering noise std, rad (default √0.025).
-    #[arg(long)]
-    pub sigma_steer: Option<f64>,
-    /// Range noise std, m (default 0.5; RFS-SLAM's √0.025 diverges here).
-    #[arg(long)]
-    pub sigma_range: Option<f64>,
-    /// Bearing noise std, rad (default 0.03; RFS-SLAM's √0.000025 diverges here).
-    #[arg(long)]
-    pub sigma_bearing: Option<f64>,
+    /// Speed noise, standard deviation added to each control, m/s (RFS-SLAM's √0.2).
+    #[arg(long, default_value_t = victoria_park::VpParams::default().sigma_v)]
+    pub sigma_v: f64,
+    /// Steering noise, standard deviation added to each control, rad (RFS-SLAM's √0.025).
+    #[arg(long, default_value_t = victoria_park::VpParams::default().sigma_steer)]
+    pub sigma_steer: f64,
+    /// The filter's range noise, standard deviation, m (RFS-SLAM's √0.025 diverges here).
+    #[arg(long, default_value_t = victoria_park::VpParams::default().sigma_range)]
+    pub sigma_range: f64,
+    /// The filter's bearing noise, standard deviation, rad (RFS-SLAM's √0.000025 diverges here).
+    #[arg(long, default_value_t = victoria_park::VpParams::default().sigma_bearing)]
+    pub sigma_bearing: f64,
     /// Existence counters with negative evidence (landmarks not seen inside 5..70 m, ±90°).
     #[arg(long)]
     pub negative_evidence: bool,
@@ -166,36 +138,58 @@ pub struct VictoriaParkArgs {
 
 /// `khepera dataset bailey`.
 #[derive(Debug, ClapArgs)]
+#[command(
+    mut_arg("particles", |a| a
+        .default_value(None::<&str>)
+        .help("Number of particles [default: config.ini's NPARTICLES]")),
+    mut_arg("resample", |a| a
+        .default_value(None::<&str>)
+        .help("Resampling: `always`, `never` or `neff:F` [default: neff:F with F = config.ini's NEFFECTIVE / NPARTICLES]")),
+    mut_arg("association", |a| a.default_value("known"))
+)]
 pub struct BaileyArgs {
-    /// Directory with config.ini and example_webmap.txt.
-    #[arg(long, default_value_os_t = default_data("bailey-webmap"))]
-    pub data: PathBuf,
-    /// Data association.
-    #[arg(long, value_enum, default_value_t = AssociationArg::Known)]
-    pub association: AssociationArg,
+    /// Directory with config.ini and example_webmap.txt [default: data/bailey-webmap in the
+    /// working directory or the repository of the executable].
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Do not hand the particles the true heading even if config.ini says SWITCH_HEADING_KNOWN.
     #[arg(long)]
     pub no_heading_known: bool,
     /// Filter options.
     #[command(flatten)]
     pub filter: FilterArgs,
+    /// Output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// `khepera dataset python-robotics`.
 #[derive(Debug, ClapArgs)]
+#[command(
+    mut_arg("particles", |a| a.default_value("100")),
+    mut_arg("resample", |a| a.default_value("neff:0.6666666666666666")),
+    mut_arg("association", |a| a.default_value("known"))
+)]
 pub struct PythonRoboticsArgs {
-    /// Data association.
-    #[arg(long, value_enum, default_value_t = AssociationArg::Known)]
-    pub association: AssociationArg,
-    /// The filter's range noise std, m (the example's: 3.0; the simulator's truth: 0.3).
-    #[arg(long, default_value_t = 3.0)]
-    pub range_std: f64,
-    /// The filter's bearing noise std, degrees (the example's: 10; the simulator's truth: 2).
-    #[arg(long, default_value_t = 10.0)]
-    pub bearing_std_deg: f64,
+    /// The filter's range noise, standard deviation, m (the example's; the simulator's truth: 0.3).
+    #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_RANGE)]
+    pub sigma_range: f64,
+    /// The filter's bearing noise, standard deviation, rad (the example's 10°; the simulator's
+    /// truth: 2° = 0.0349).
+    #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_BEARING)]
+    pub sigma_bearing: f64,
+    /// The filter's speed noise, standard deviation added to each control, m/s.
+    #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_V)]
+    pub sigma_v: f64,
+    /// The filter's yaw-rate noise, standard deviation added to each control, rad/s (20°/s).
+    #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_OMEGA)]
+    pub sigma_omega: f64,
     /// Filter options.
     #[command(flatten)]
     pub filter: FilterArgs,
+    /// Output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 fn print_sim(r: &SimReport, json: bool, out: &Path, extra: &str) -> anyhow::Result<()> {
@@ -232,56 +226,75 @@ fn print_sim(r: &SimReport, json: bool, out: &Path, extra: &str) -> anyhow::Resu
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.which {
         Dataset::PythonRobotics(a) => {
-            let opts = a
-                .filter
-                .options(100, 1.0 / 1.5, association(a.association))?;
-            if !(a.range_std > 0.0 && a.bearing_std_deg > 0.0) {
-                anyhow::bail!("--range-std and --bearing-std-deg must be positive");
-            }
-            let sensor = RangeBearing::from_std(a.range_std, a.bearing_std_deg.to_radians());
-            let trace = python_robotics::run_with_sensor(&opts, sensor)?;
-            let out = a.filter.out_dir("python-robotics");
+            let opts = options(
+                &a.filter,
+                100,
+                1.0 / 1.5,
+                a.filter.association.association(),
+            )?;
+            positive(&[
+                ("sigma-range", a.sigma_range),
+                ("sigma-bearing", a.sigma_bearing),
+                ("sigma-v", a.sigma_v),
+                ("sigma-omega", a.sigma_omega),
+            ])?;
+            let motion = Unicycle {
+                sigma_v: a.sigma_v,
+                sigma_omega: a.sigma_omega,
+            };
+            let sensor = RangeBearing::from_std(a.sigma_range, a.sigma_bearing);
+            let trace = python_robotics::run_with(&opts, motion, sensor)?;
+            let out = a.output.out_dir("python-robotics");
             plot_sim(&trace, &out)?;
-            print_sim(&trace.report, a.filter.json, &out, "")
+            print_sim(&trace.report, a.output.json, &out, "")
         }
         Dataset::Bailey(a) => {
-            let sc = bailey::Scenario::load(&a.data)?;
+            let data = a.data.unwrap_or_else(|| default_data("bailey-webmap"));
+            let sc = bailey::Scenario::load(&data)?;
             let frac = (sc.params.n_effective / sc.params.particles as f64).clamp(0.0, 1.0);
-            let opts = a
-                .filter
-                .options(sc.params.particles, frac, association(a.association))?;
+            let opts = options(
+                &a.filter,
+                sc.params.particles,
+                frac,
+                a.filter.association.association(),
+            )?;
             let heading_known = sc.params.heading_known && !a.no_heading_known;
             let trace = bailey::run(&sc, &opts, heading_known)?;
-            let out = a.filter.out_dir("bailey");
+            let out = a.output.out_dir("bailey");
             plot_sim(&trace, &out)?;
             let extra = if heading_known {
                 ", heading known (SWITCH_HEADING_KNOWN)"
             } else {
                 ", heading estimated"
             };
-            print_sim(&trace.report, a.filter.json, &out, extra)
+            print_sim(&trace.report, a.output.json, &out, extra)
         }
         Dataset::VictoriaPark(a) => {
-            let data = victoria_park::Data::load(&a.data)?;
-            let opts = a
-                .filter
-                .options(100, 0.75, Association::MaximumLikelihood)?;
-            let d = victoria_park::VpParams::default();
+            let association = a.filter.unknown_association("Victoria Park's trees")?;
+            let opts = options(&a.filter, 100, 0.75, association)?;
+            positive(&[
+                ("sigma-range", a.sigma_range),
+                ("sigma-bearing", a.sigma_bearing),
+                ("sigma-v", a.sigma_v),
+                ("sigma-steer", a.sigma_steer),
+            ])?;
+            let data = a.data.unwrap_or_else(|| default_data("victoria-park"));
+            let data = victoria_park::Data::load(&data)?;
             let params = victoria_park::VpParams {
-                sigma_v: a.sigma_v.unwrap_or(d.sigma_v),
-                sigma_steer: a.sigma_steer.unwrap_or(d.sigma_steer),
-                sigma_range: a.sigma_range.unwrap_or(d.sigma_range),
-                sigma_bearing: a.sigma_bearing.unwrap_or(d.sigma_bearing),
+                sigma_v: a.sigma_v,
+                sigma_steer: a.sigma_steer,
+                sigma_range: a.sigma_range,
+                sigma_bearing: a.sigma_bearing,
                 new_landmark_d2: a.new_landmark_d2,
                 negative_evidence: a.negative_evidence,
                 max_time: a.max_time,
-                ..d
+                ..victoria_park::VpParams::default()
             };
             let trace = victoria_park::run(&data, &opts, &params)?;
-            let out = a.filter.out_dir("victoria-park");
+            let out = a.output.out_dir("victoria-park");
             victoria_park::plot(&trace, &out)?;
             let r = &trace.report;
-            if a.filter.json {
+            if a.output.json {
                 println!("{}", serde_json::to_string(r)?);
                 return Ok(());
             }

@@ -16,7 +16,12 @@ use khepera::slam::score::{score_run, Score};
 use khepera::slam::session::{save_run, summary};
 
 use super::score::text;
-use super::slam::{drive, interrupt_flag, load_truth, ModelArg, ResampleArg, SlamSettings};
+use clap::ValueEnum;
+
+use super::filter::FilterArgs;
+use super::slam::{
+    drive, interrupt_flag, load_truth, ModelArg, ModelArgs, SlamSettings, ASSOCIATION_HELP,
+};
 
 /// How long the emulator may take to print its pty path.
 const START_TIMEOUT: Duration = Duration::from_secs(20);
@@ -25,6 +30,10 @@ const STOP_GRACE: Duration = Duration::from_secs(2);
 
 /// `khepera demo`.
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("seed", |a| a.help("Seed of the filter's random draws (the emulator's is --emu-seed)")),
+    mut_arg("plan", |a| a.help("The path: `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: the world's own plan for fig11 and fig15, else fig11]"))
+)]
 pub struct Args {
     /// Output directory: map, trajectory, particles, plots, truth, score.json.
     #[arg(long, default_value = "out/demo")]
@@ -39,7 +48,7 @@ pub struct Args {
     /// each wheel travels (1+e) times what its encoder counts, so dead reckoning drifts.
     #[arg(long, default_value = "0.01,-0.01")]
     pub odometry_error: String,
-    /// The SLAM settings (the plan defaults to the world's name for fig11 and fig15).
+    /// The SLAM settings.
     #[command(flatten)]
     pub settings: SlamSettings,
 }
@@ -207,8 +216,6 @@ pub fn run_on_emulator(
 ) -> anyhow::Result<DemoRun> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut settings = settings.clone();
-    // The demo is reproducible: the filter's seed defaults to 1 (the emulator's is --emu-seed).
-    settings.seed = Some(settings.seed.unwrap_or(1));
     if settings.plan.is_none() && matches!(world, "fig11" | "fig15") {
         settings.plan = Some(world.to_string());
     }
@@ -302,6 +309,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// `khepera slam-compare`.
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("resample", |a| a
+        .default_values(["always", "never", "neff:0.5"])
+        .help("Resampling modes to compare, comma-separated: each `always`, `never` or `neff:F`")),
+    mut_arg("seed", |a| a.help("The first seed: run k of a configuration uses filter seed = emulator seed = seed + k")),
+    mut_arg("association", |a| a.help(ASSOCIATION_HELP))
+)]
 pub struct CompareArgs {
     /// Output directory: one folder per run and results.md.
     #[arg(long, default_value = "out/compare")]
@@ -309,7 +323,7 @@ pub struct CompareArgs {
     /// Worlds (each with its own plan).
     #[arg(long, value_delimiter = ',', default_value = "fig11,fig15")]
     pub worlds: Vec<String>,
-    /// Sensor models.
+    /// Sensor models (the table models run on a table calibrated on the emulator).
     #[arg(
         long,
         value_enum,
@@ -317,47 +331,18 @@ pub struct CompareArgs {
         default_value = "weighted,lookup,likelihood"
     )]
     pub models: Vec<ModelArg>,
-    /// Resampling modes.
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "always,never,auto"
-    )]
-    pub resample: Vec<ResampleArg>,
-    /// Seeds: each configuration runs with filter seeds 1..=N (and emulator seeds 1..=N).
+    /// Runs per configuration (seeds seed..seed+N-1).
     #[arg(long, default_value_t = 3)]
     pub seeds: u64,
-    /// Number of particles.
-    #[arg(long, default_value_t = 50)]
-    pub particles: usize,
-    /// Probability per step that the robot was blocked.
-    #[arg(long, default_value_t = 0.1)]
-    pub slip: f64,
-    /// The emulated robot's odometry gain error `L,R`.
+    /// The emulated robot's per-wheel odometry gain error `L,R`.
     #[arg(long, default_value = "0.01,-0.01")]
     pub odometry_error: String,
-    /// FastSLAM version (1 or 2).
-    #[arg(long, default_value_t = 1)]
-    pub fastslam: u8,
-    /// New-landmark likelihood p0.
-    #[arg(long, default_value_t = 1e-3)]
-    pub p0: f64,
-    /// Motion-model wheel noise per mm.
-    #[arg(long, default_value_t = 0.03)]
-    pub noise_per_mm: f64,
-    /// Negative evidence (landmarks not seen in front of the robot are removed).
-    #[arg(long)]
-    pub negative_evidence: bool,
-    /// The likelihood model's own covariance for the filter instead of the fixed R.
-    #[arg(long)]
-    pub own_covariance: bool,
-    /// The filter's range noise, mm (with --bearing-std-deg), instead of each model's.
-    #[arg(long, requires = "bearing_std_deg")]
-    pub range_std_mm: Option<f64>,
-    /// The filter's bearing noise, degrees (with --range-std-mm).
-    #[arg(long, requires = "range_std_mm")]
-    pub bearing_std_deg: Option<f64>,
+    /// The filter flags.
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// The model flags.
+    #[command(flatten)]
+    pub model: ModelArgs,
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
@@ -370,31 +355,34 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
         bail!("--seeds {} is not in 1..=100", args.seeds);
     }
     let interrupt = interrupt_flag();
+    let first_seed = args.filter.seed.unwrap_or(1);
+    let modes = args.filter.resample.clone();
+    if modes.is_empty() {
+        bail!("--resample: give at least one mode");
+    }
     let mut table = String::from("| world | sensor model | resampling | pose RMSE mm | dead reckoning mm | landmark error mm | obstacles found | false landmarks | landmarks |\n|---|---|---|---|---|---|---|---|---|\n");
     for world in &args.worlds {
         for model in &args.models {
-            for resample in &args.resample {
+            let model_name = model
+                .to_possible_value()
+                .map_or_else(|| format!("{model:?}"), |v| v.get_name().to_string());
+            for resample in &modes {
                 let (mut rmse, mut odo, mut lerr, mut found, mut falses, mut lms) =
                     (vec![], vec![], vec![], vec![], vec![], vec![]);
                 let mut total = 0;
-                for seed in 1..=args.seeds {
-                    let name = format!("{world}-{model:?}-{resample:?}-{seed}").to_lowercase();
+                for seed in first_seed..first_seed.saturating_add(args.seeds) {
+                    let name = format!("{world}-{model_name}-{resample}-{seed}").replace(':', "");
                     let settings = SlamSettings {
                         plan: None,
                         sensor_model: *model,
                         table: None,
-                        particles: args.particles,
-                        resample: *resample,
-                        seed: Some(seed),
+                        filter: FilterArgs {
+                            resample: vec![*resample],
+                            seed: Some(seed),
+                            ..args.filter.clone()
+                        },
+                        model: args.model.clone(),
                         step_timeout_s: 30.0,
-                        slip: args.slip,
-                        fastslam: args.fastslam,
-                        p0: args.p0,
-                        noise_per_mm: args.noise_per_mm,
-                        negative_evidence: args.negative_evidence,
-                        own_covariance: args.own_covariance,
-                        range_std_mm: args.range_std_mm,
-                        bearing_std_deg: args.bearing_std_deg,
                     };
                     let run = run_on_emulator(
                         world,
@@ -408,6 +396,15 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                         bail!("{name}: {e}");
                     }
                     let s = run.score;
+                    let mm = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{v:.0} mm"));
+                    eprintln!(
+                        "{name}: pose RMSE {}, landmark error {}, found {}/{}, false {}",
+                        mm(s.pose_rmse_mm),
+                        mm(s.landmark_error_mm),
+                        s.obstacles_found,
+                        s.obstacles_total,
+                        s.false_landmarks
+                    );
                     rmse.extend(s.pose_rmse_mm);
                     odo.extend(s.odometry_rmse_mm);
                     lerr.extend(s.landmark_error_mm);
@@ -415,34 +412,43 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                     falses.push(s.false_landmarks as f64);
                     lms.push(s.landmarks as f64);
                     total = s.obstacles_total;
-                    eprintln!(
-                        "{name}: pose RMSE {:?} mm, landmark error {:?} mm, found {}/{}, false {}",
-                        s.pose_rmse_mm.map(|v| v.round()),
-                        s.landmark_error_mm.map(|v| v.round()),
-                        s.obstacles_found,
-                        s.obstacles_total,
-                        s.false_landmarks
-                    );
                 }
                 let f = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{v:.1}"));
-                table.push_str(
-                    &format!(
-                    "| {world} | {model:?} | {resample:?} | {} | {} | {} | {} of {total} | {} | {} |\n",
+                table.push_str(&format!(
+                    "| {world} | {model_name} | {resample} | {} | {} | {} | {} of {total} | {} | {} |\n",
                     f(mean(&rmse)),
                     f(mean(&odo)),
                     f(mean(&lerr)),
                     f(mean(&found)),
                     f(mean(&falses)),
                     f(mean(&lms))
-                )
-                    .to_lowercase(),
-                );
+                ));
             }
         }
     }
+    let m = &args.model;
+    let r = match m.sigma_range_mm.zip(m.sigma_bearing_deg) {
+        Some((range, bearing)) => {
+            format!("filter R from --sigma-range-mm {range} --sigma-bearing-deg {bearing}")
+        }
+        None => "filter R: each sensor model's".to_string(),
+    };
+    let algorithm = args
+        .filter
+        .algorithm
+        .to_possible_value()
+        .map_or_else(String::new, |v| v.get_name().to_string());
     let note = format!(
-        "Means over {} seeds (filter seed = emulator seed = 1..={}), {} particles, FastSLAM {}, slip {}, p0 {}, wheel noise {}/mm, negative evidence {}, own covariance {}, R override {:?}, emulator odometry error {}.\n\n",
-        args.seeds, args.seeds, args.particles, args.fastslam, args.slip, args.p0, args.noise_per_mm, args.negative_evidence, args.own_covariance, args.range_std_mm.zip(args.bearing_std_deg), args.odometry_error
+        "Means over {} seeds (filter seed = emulator seed = {first_seed}..={}), {} particles, {algorithm}, slip {}, p0 {}, wheel noise {}/mm, negative evidence {}, own covariance {}, {r}, emulator odometry error {}.\n\n",
+        args.seeds,
+        first_seed.saturating_add(args.seeds - 1),
+        args.filter.particles_or(50)?,
+        m.slip,
+        m.p0,
+        m.noise_per_mm,
+        if m.negative_evidence { "on" } else { "off" },
+        if m.own_covariance { "on" } else { "off" },
+        args.odometry_error
     );
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("results.md"), format!("{note}{table}"))?;

@@ -10,6 +10,7 @@ mod conformance;
 mod console;
 mod dataset;
 mod demo;
+mod filter;
 mod monitor;
 mod ports;
 mod score;

@@ -18,7 +18,7 @@ pub struct Args {
     /// The connection.
     #[command(flatten)]
     pub connection: Connection,
-    /// Stop after this many refreshes (default: until Ctrl-C).
+    /// Stop after this many refreshes [default: until Ctrl-C].
     #[arg(long)]
     pub count: Option<u64>,
     /// Time between refreshes, ms.

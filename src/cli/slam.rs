@@ -9,7 +9,7 @@ use anyhow::bail;
 use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
 use khepera::client::{Client, Transport};
-use khepera::fastslam::{Algorithm, ResampleMode};
+use khepera::fastslam::ResampleMode;
 use khepera::slam::controller::{self, ControllerConfig, RunRecord};
 use khepera::slam::plan::Plan;
 use khepera::slam::plots::Truth;
@@ -19,78 +19,38 @@ use khepera::slam::session::{save_run, summary};
 use khepera::slam::world::World;
 
 use super::common::Connection;
+use super::filter::FilterArgs;
 
 /// The sensor model flag.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ModelArg {
     /// The report's weighted average of the active front sensors (figures 11–14).
     Weighted,
-    /// The report's look-up table (figures 15–18); needs --table.
+    /// The report's look-up table (figures 15–18); needs --table (demo and slam-compare
+    /// calibrate the emulator into one when it is not given).
     Lookup,
-    /// All sensors scored against the calibrated table, interpolated; needs --table.
+    /// All sensors scored against the calibrated table, interpolated; needs --table (demo and
+    /// slam-compare calibrate the emulator into one when it is not given).
     Likelihood,
 }
 
-/// The resampling flag.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ResampleArg {
-    /// When the effective sample size falls below half the particles.
-    Auto,
-    /// After every measurement (the report).
-    Always,
-    /// Never (the report's figures 14 and 18).
-    Never,
-}
-
-impl ResampleArg {
-    /// The filter's mode.
-    pub fn mode(self) -> ResampleMode {
-        match self {
-            ResampleArg::Auto => ResampleMode::EffectiveBelow(0.5),
-            ResampleArg::Always => ResampleMode::Always,
-            ResampleArg::Never => ResampleMode::Never,
-        }
-    }
-}
-
-/// The SLAM settings shared by `slam` and `demo`.
+/// The Khepera filter's model flags, shared by `slam`, `demo` and `slam-compare`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct SlamSettings {
-    /// The path: `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: fig11].
-    #[arg(long)]
-    pub plan: Option<String>,
-    /// How proximity readings become range-bearing measurements.
-    #[arg(long, value_enum, default_value_t = ModelArg::Weighted)]
-    pub sensor_model: ModelArg,
-    /// The calibrated look-up table (table.json from `khepera calibrate` or `khepera-emu calibrate`).
-    #[arg(long)]
-    pub table: Option<PathBuf>,
-    /// Number of particles (the report used 50).
-    #[arg(long, default_value_t = 50)]
-    pub particles: usize,
-    /// When to resample.
-    #[arg(long, value_enum, default_value_t = ResampleArg::Auto)]
-    pub resample: ResampleArg,
-    /// Seed of the filter's random numbers (printed; default: from the clock).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// FastSLAM version: 1 (poses from the motion model, as the report) or 2 (the measurement in
-    /// the proposal).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
-    pub fastslam: u8,
-    /// New-landmark likelihood p0 (the report: 0.001).
+pub struct ModelArgs {
+    /// New-landmark likelihood p0 (the report's).
     #[arg(long, default_value_t = 1e-3)]
     pub p0: f64,
     /// Wheel-travel noise of the motion model, standard deviation per mm travelled.
     #[arg(long, default_value_t = 0.03)]
     pub noise_per_mm: f64,
-    /// The filter's range noise, mm, instead of the model's (the report's R: 1 mm); needs
-    /// --bearing-std-deg.
-    #[arg(long, requires = "bearing_std_deg")]
-    pub range_std_mm: Option<f64>,
-    /// The filter's bearing noise, degrees (the report's R: 24°); needs --range-std-mm.
-    #[arg(long, requires = "range_std_mm")]
-    pub bearing_std_deg: Option<f64>,
+    /// The filter's range noise, standard deviation in mm, instead of the sensor model's (the
+    /// report's R: 1 mm); needs --sigma-bearing-deg [default: the sensor model's].
+    #[arg(long, requires = "sigma_bearing_deg")]
+    pub sigma_range_mm: Option<f64>,
+    /// The filter's bearing noise, standard deviation in degrees (the report's R: 24°); needs
+    /// --sigma-range-mm [default: the sensor model's].
+    #[arg(long, requires = "sigma_range_mm")]
+    pub sigma_bearing_deg: Option<f64>,
     /// Negative evidence: landmarks in front of the robot that a step does not see lose existence
     /// and are removed (off by default, as in the report's code).
     #[arg(long)]
@@ -103,6 +63,31 @@ pub struct SlamSettings {
     /// Probability per step that the robot was blocked (its body moved less than its wheels).
     #[arg(long, default_value_t = 0.1)]
     pub slip: f64,
+}
+
+/// The help of `--association` on the Khepera, whose landmarks carry no ids.
+pub const ASSOCIATION_HELP: &str =
+    "Data association: `ml` picks the most likely landmark or a new one (the IR landmarks carry no ids, so `known` is refused)";
+
+/// The SLAM settings shared by `slam` and `demo`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(mut_arg("association", |a| a.help(ASSOCIATION_HELP)))]
+pub struct SlamSettings {
+    /// The path: `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: fig11].
+    #[arg(long)]
+    pub plan: Option<String>,
+    /// How proximity readings become range-bearing measurements.
+    #[arg(long, value_enum, default_value_t = ModelArg::Weighted)]
+    pub sensor_model: ModelArg,
+    /// The calibrated look-up table (table.json from `khepera calibrate` or `khepera-emu calibrate`).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// The filter flags.
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// The model flags.
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Longest a single move may take, seconds.
     #[arg(long, default_value_t = 30.0)]
     pub step_timeout_s: f64,
@@ -110,6 +95,9 @@ pub struct SlamSettings {
 
 /// `khepera slam`.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("seed", |a| a
+    .default_value(None::<&str>)
+    .help("Seed of the filter's random draws [default: from the clock, printed]")))]
 pub struct Args {
     /// The link to the robot.
     #[command(flatten)]
@@ -159,17 +147,19 @@ impl SlamSettings {
                 SensorModel::Likelihood(Box::new(m))
             }
         };
-        if !(1..=100_000).contains(&self.particles) {
-            bail!("--particles {} is not in 1..=100000", self.particles);
+        let particles = self.filter.particles_or(50)?;
+        let resample = self.filter.resample_or(ResampleMode::EffectiveBelow(0.5))?;
+        self.filter
+            .unknown_association("the Khepera's IR landmarks")?;
+        let m = &self.model;
+        if !(m.p0 > 0.0 && m.p0.is_finite()) {
+            bail!("--p0 {} must be a positive number", m.p0);
         }
-        if !(self.p0 > 0.0 && self.p0.is_finite()) {
-            bail!("--p0 {} must be a positive number", self.p0);
+        if !(0.0..=1.0).contains(&m.noise_per_mm) {
+            bail!("--noise-per-mm {} is not in 0..=1", m.noise_per_mm);
         }
-        if !(0.0..=1.0).contains(&self.noise_per_mm) {
-            bail!("--noise-per-mm {} is not in 0..=1", self.noise_per_mm);
-        }
-        if !(0.0..=1.0).contains(&self.slip) {
-            bail!("--slip {} is not a probability in 0..=1", self.slip);
+        if !(0.0..=1.0).contains(&m.slip) {
+            bail!("--slip {} is not a probability in 0..=1", m.slip);
         }
         if !(self.step_timeout_s > 0.0 && self.step_timeout_s <= 3600.0) {
             bail!(
@@ -177,29 +167,25 @@ impl SlamSettings {
                 self.step_timeout_s
             );
         }
-        let seed = self.seed.unwrap_or_else(|| {
+        let seed = self.filter.seed.unwrap_or_else(|| {
             std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(1, |d| d.as_nanos() as u64)
         });
         let config = ControllerConfig {
-            particles: self.particles,
-            resample: self.resample.mode(),
+            particles,
+            resample,
             seed,
             step_timeout: Duration::from_secs_f64(self.step_timeout_s),
-            slip: self.slip,
-            algorithm: if self.fastslam == 2 {
-                Algorithm::FastSlam2
-            } else {
-                Algorithm::FastSlam1
-            },
-            new_landmark_likelihood: self.p0,
-            noise_per_mm: self.noise_per_mm,
-            negative_evidence: self.negative_evidence,
-            observation_covariance: self.own_covariance,
-            measurement_std: self
-                .range_std_mm
-                .zip(self.bearing_std_deg.map(f64::to_radians)),
+            slip: m.slip,
+            algorithm: self.filter.algorithm.algorithm(),
+            new_landmark_likelihood: m.p0,
+            noise_per_mm: m.noise_per_mm,
+            negative_evidence: m.negative_evidence,
+            observation_covariance: m.own_covariance,
+            measurement_std: m
+                .sigma_range_mm
+                .zip(m.sigma_bearing_deg.map(f64::to_radians)),
             ..ControllerConfig::default()
         };
         Ok(Prepared {

@@ -2,35 +2,37 @@
 
 use clap::Args as ClapArgs;
 
-use super::dataset::{AssociationArg, FilterArgs};
+use super::dataset::{options, OutputArgs};
+use super::filter::FilterArgs;
 use khepera::experiments::synthetic;
-use khepera::fastslam::Association;
 
 /// Arguments of `khepera synthetic`.
 #[derive(Debug, ClapArgs)]
+#[command(
+    mut_arg("particles", |a| a.default_value("100")),
+    mut_arg("resample", |a| a.default_value("neff:0.75")),
+    mut_arg("seed", |a| a.help("Seed of the first run (run k uses seed + k), printed"))
+)]
 pub struct Args {
     /// Number of runs (seeds `seed`, `seed+1`, …); figures are means over runs.
     #[arg(long, default_value_t = 100)]
     pub runs: usize,
-    /// Data association (the report's filter: ml).
-    #[arg(long, value_enum, default_value_t = AssociationArg::Ml)]
-    pub association: AssociationArg,
     /// Filter options.
     #[command(flatten)]
     pub filter: FilterArgs,
+    /// Output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// Runs `khepera synthetic`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let assoc = match args.association {
-        AssociationArg::Known => Association::Known,
-        AssociationArg::Ml => Association::MaximumLikelihood,
-    };
-    let opts = args.filter.options(100, 0.75, assoc)?;
+    let assoc = args.filter.association.association();
+    let opts = options(&args.filter, 100, 0.75, assoc)?;
     let (report, trace) = synthetic::run(&opts, args.runs)?;
-    let out = args.filter.out_dir("synthetic");
+    let out = args.output.out_dir("synthetic");
     synthetic::plot(&trace, &out)?;
-    if args.filter.json {
+    if args.output.json {
         println!("{}", serde_json::to_string(&report)?);
         return Ok(());
     }

@@ -94,32 +94,43 @@ pub fn simulate(seed: u64) -> Vec<SimStep> {
     out
 }
 
+/// The example filter's speed noise, standard deviation added to each control, m/s.
+pub const FILTER_SIGMA_V: f64 = 1.0;
+/// The example filter's yaw-rate noise, standard deviation added to each control, rad/s (20°/s).
+pub const FILTER_SIGMA_OMEGA: f64 = 20.0 * std::f64::consts::PI / 180.0;
+/// The example filter's range noise, standard deviation, m.
+pub const FILTER_SIGMA_RANGE: f64 = 3.0;
+/// The example filter's bearing noise, standard deviation, rad (10°).
+pub const FILTER_SIGMA_BEARING: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
 /// The filter's motion model: noise std 1.0 m/s and 20° per second on the controls.
 pub fn motion() -> Unicycle {
     Unicycle {
-        sigma_v: 1.0,
-        sigma_omega: 20f64.to_radians(),
+        sigma_v: FILTER_SIGMA_V,
+        sigma_omega: FILTER_SIGMA_OMEGA,
     }
 }
 
 /// The filter's sensor: std 3.0 m and 10°.
 pub fn sensor() -> RangeBearing {
-    RangeBearing::from_std(3.0, 10f64.to_radians())
+    RangeBearing::from_std(FILTER_SIGMA_RANGE, FILTER_SIGMA_BEARING)
 }
 
-/// Runs the filter, with the example's sensor model, over a simulated scenario and scores it.
+/// Runs the filter, with the example's motion and sensor models, over a simulated scenario and
+/// scores it.
 pub fn run(opts: &FilterOptions) -> Result<SimTrace, ExperimentError> {
-    run_with_sensor(opts, sensor())
+    run_with(opts, motion(), sensor())
 }
 
-/// [`run`] with another filter sensor model (e.g. the simulator's true noise, 0.3 m and 2°).
-pub fn run_with_sensor(
+/// [`run`] with other filter models (e.g. the simulator's true sensor noise, 0.3 m and 2°).
+pub fn run_with(
     opts: &FilterOptions,
+    motion: Unicycle,
     sensor: RangeBearing,
 ) -> Result<SimTrace, ExperimentError> {
     let steps = simulate(opts.seed);
     let p0 = super::p0_from_gate(&sensor.r, 16.0);
-    let mut slam = FastSlam::new(motion(), sensor, opts.config(p0), Pose::ORIGIN)?;
+    let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x5bd1_e995);
     let mut filter_time = Duration::ZERO;
     let mut est = Vec::with_capacity(steps.len());
