@@ -44,8 +44,8 @@ fn f(score: &serde_json::Value, key: &str) -> f64 {
 
 /// (world, seed (filter and emulator), extra flags, max pose RMSE mm, max landmark error mm, max
 /// false landmarks). Measured with these seeds: fig11 weighted with the default 1 % odometry error
-/// 26.0 mm (dead reckoning 27.0), 2.8 mm, 1 false; fig15 likelihood on an exact robot 30.1 mm,
-/// 10.2 mm, 1 false; fig15 lookup on an exact robot (seed 2) 18.4 mm, 7.6 mm, 0 false; fig11
+/// 26.0 mm (dead reckoning 27.0), 2.8 mm, 1 false; fig15 likelihood on an exact robot 27.7 mm,
+/// 10.1 mm, 1 false; fig15 lookup on an exact robot (seed 2) 15.2 mm, 8.6 mm, 2 false; fig11
 /// likelihood with each measurement's own covariance 14.8 mm, 5.6 mm, 0 false. Bounds ≈
 /// 1.5 × those. Runs differ a lot from seed to seed (docs/results.md gives means over three);
 /// on fig15 about one run in three misses one of the bars, so these seeds are ones that find all.

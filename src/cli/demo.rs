@@ -25,6 +25,9 @@ use super::slam::{
 
 /// How long the emulator may take to print its pty path.
 const START_TIMEOUT: Duration = Duration::from_secs(20);
+/// The client's timeout on the emulator's link clock: generous, since a reply can only be late
+/// because the machine is busy, never because the line is.
+const LINK_CLOCK_TIMEOUT: Duration = Duration::from_secs(5);
 /// How long a stopped emulator gets to remove its link and exit before it is killed.
 const STOP_GRACE: Duration = Duration::from_secs(2);
 
@@ -236,7 +239,13 @@ pub fn run_on_emulator(
     let prepared = settings.prepare()?;
     let truth_path = out.join("truth.csv");
     let mut emu = Emulator::start(world, out, &truth_path, emu_seed, odometry_error)?;
-    let mut client = open_serial(&emu.pty, 9600, ClientConfig::default())
+    // On the link clock a retry changes the simulated time and so the run: a loaded machine must
+    // not turn a slow reply into a timeout, or the same seeds would give another map.
+    let config = ClientConfig {
+        base_timeout: LINK_CLOCK_TIMEOUT,
+        ..ClientConfig::default()
+    };
+    let mut client = open_serial(&emu.pty, 9600, config)
         .with_context(|| format!("opening the emulator's pty {}", emu.pty.display()))?;
     let record = drive(&mut client, &prepared, interrupt)?;
     drop(client);
