@@ -50,10 +50,7 @@ fn particle_update(c: &mut Criterion) {
                 resample: ResampleMode::Always,
                 ..Config::default()
             };
-            let motion = Unicycle {
-                sigma_v: 0.05,
-                sigma_omega: 0.01,
-            };
+            let motion = Unicycle::new(0.05, 0.01);
             let sensor = RangeBearing::from_std(0.1, 0.01);
             let mut slam = FastSlam::with_map(
                 motion,

@@ -1,5 +1,7 @@
 //! Filter configuration and its validation.
 
+use nalgebra::Matrix2;
+
 use super::resample::ResampleMode;
 use super::FastSlamError;
 
@@ -112,4 +114,21 @@ impl Config {
         }
         Ok(())
     }
+}
+
+/// The new-landmark likelihood `p0` ([`Config::new_landmark_likelihood`]) for a gate: the density
+/// of a correct match at squared Mahalanobis distance `d2` when the innovation covariance is
+/// `2R` (a landmark seen once before, with the measurement covariance `r`),
+/// `p0 = exp(−d2/2) / (2π·√det(2R))`. An observation farther than about `d2` from every landmark
+/// then starts a new one (`d2 = 16`: 4σ).
+///
+/// ```
+/// use khepera_fastslam::{p0_from_gate, RangeBearing};
+/// let r = RangeBearing::from_std(0.5, 0.03).r;
+/// let p0 = p0_from_gate(&r, 16.0);
+/// assert!(p0 > 0.0 && p0 < p0_from_gate(&r, 9.0));
+/// ```
+pub fn p0_from_gate(r: &Matrix2<f64>, d2: f64) -> f64 {
+    let det = (r * 2.0).determinant().max(1e-300);
+    (-0.5 * d2).exp() / (std::f64::consts::TAU * det.sqrt())
 }

@@ -22,12 +22,15 @@ impl<M: MotionModel> FastSlam<M> {
         Pose::new(x, y, th)
     }
 
-    /// The weighted covariance of the particles' poses about [`mean_pose`](Self::mean_pose).
+    /// The pose covariance about [`mean_pose`](Self::mean_pose): the weighted spread of the
+    /// particles' poses plus, with FastSLAM 2.0, their pending pose covariances (the law of total
+    /// covariance, `Σ wᵢ (Pᵢ + eᵢ eᵢᵀ)`), so the NEES can be taken at any time, not only right
+    /// after an update.
     pub fn pose_covariance(&self) -> Matrix3<f64> {
         let mean = self.mean_pose();
         self.particles().iter().fold(Matrix3::zeros(), |acc, p| {
             let e = pose_error(&p.pose, &mean);
-            acc + e * e.transpose() * p.log_weight.exp()
+            acc + (e * e.transpose() + p.pending_pose_covariance()) * p.log_weight.exp()
         })
     }
 

@@ -3,6 +3,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2};
 use rand::Rng;
 
+use super::adjust::check_sensor;
 use super::config::{Algorithm, Association, Config};
 use super::geometry::{log_sum_exp, sample_gaussian3, wrap_angle};
 use super::map::{Landmark, LandmarkMap};
@@ -22,7 +23,16 @@ pub struct Particle {
     /// This particle's landmarks.
     pub map: LandmarkMap,
     /// FastSLAM 2.0: the pose uncertainty accumulated by predictions since the last sampling.
-    pose_cov: Matrix3<f64>,
+    pub(crate) pose_cov: Matrix3<f64>,
+}
+
+impl Particle {
+    /// FastSLAM 2.0: the pose covariance accumulated by the predictions since the particle's
+    /// pose was last sampled (zero right after an update, and always with FastSLAM 1.0, whose
+    /// predictions sample the pose).
+    pub fn pending_pose_covariance(&self) -> &Matrix3<f64> {
+        &self.pose_cov
+    }
 }
 
 /// A snapshot of the particle set after one update (before resampling).
@@ -65,10 +75,10 @@ enum Match {
 /// A FastSLAM filter over a motion model `M` and a range-bearing sensor.
 #[derive(Debug)]
 pub struct FastSlam<M: MotionModel> {
-    motion: M,
-    sensor: RangeBearing,
-    config: Config,
-    particles: Vec<Particle>,
+    pub(crate) motion: M,
+    pub(crate) sensor: RangeBearing,
+    pub(crate) config: Config,
+    pub(crate) particles: Vec<Particle>,
     clouds: Vec<Cloud>,
     updates: usize,
     resamples: usize,
@@ -83,12 +93,7 @@ impl<M: MotionModel> FastSlam<M> {
         initial_pose: Pose,
     ) -> Result<Self, FastSlamError> {
         config.validate()?;
-        if sensor.r.cholesky().is_none() {
-            return Err(FastSlamError::InvalidConfig(format!(
-                "the measurement covariance R must be positive definite, got {:?}",
-                sensor.r
-            )));
-        }
+        check_sensor(&sensor)?;
         if !initial_pose.is_finite() {
             return Err(FastSlamError::InvalidConfig(format!(
                 "initial pose {initial_pose:?} is not finite"

@@ -48,6 +48,7 @@ pub use nalgebra;
 /// The random number crate the API samples with (`R: Rng + ?Sized`).
 pub use rand;
 
+mod adjust;
 mod config;
 mod error;
 mod estimate;
@@ -58,8 +59,10 @@ mod measurement;
 mod motion;
 mod pose;
 mod resample;
+mod stream;
+mod vehicle;
 
-pub use config::{Algorithm, Association, Config, PerceptualRange};
+pub use config::{p0_from_gate, Algorithm, Association, Config, PerceptualRange};
 pub use error::FastSlamError;
 pub use filter::{Cloud, FastSlam, Particle, StepInfo};
 pub use geometry::{
@@ -67,9 +70,10 @@ pub use geometry::{
 };
 pub use map::{Iter, Landmark, LandmarkMap, MAX_ID};
 pub use measurement::{Observation, Prediction, RangeBearing};
-pub use motion::{
-    Ackermann, Bicycle, DiffDrive, MotionModel, PoseIncrement, SteerControl, Unicycle,
-    VelocityControl, WheelTravel,
-};
+pub use motion::{DiffDrive, MotionModel, PoseIncrement, WheelTravel};
 pub use pose::Pose;
 pub use resample::{effective_sample_size, systematic, ResampleMode};
+pub use stream::{merge_by_time, Event, MergeByTime, ZeroOrderHold};
+pub use vehicle::{
+    Ackermann, Bicycle, SteerControl, SteerNoise, TimedControl, Unicycle, VelocityControl,
+};

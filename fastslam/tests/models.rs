@@ -3,7 +3,7 @@
 
 use khepera_fastslam::{
     pose_error, Ackermann, Bicycle, DiffDrive, MotionModel, Pose, PoseIncrement, SteerControl,
-    Unicycle, VelocityControl, WheelTravel,
+    SteerNoise, Unicycle, VelocityControl, WheelTravel,
 };
 use nalgebra::{Matrix3, Vector3};
 use rand::{rngs::StdRng, SeedableRng};
@@ -83,6 +83,8 @@ fn motion_models_are_consistent() {
         &Unicycle {
             sigma_v: 0.5,
             sigma_omega: 0.1,
+            sigma_v_per_speed: 0.2,
+            sigma_omega_per_speed: 0.05,
         },
         pose,
         &VelocityControl {
@@ -95,8 +97,13 @@ fn motion_models_are_consistent() {
         "bicycle",
         &Bicycle {
             wheel_base: 4.0,
-            sigma_v: 0.3,
-            sigma_steer: 0.05,
+            // Per step of 0.025 s: speed std ≈ 0.4 m/s, steering std ≈ 0.05 rad.
+            noise: SteerNoise {
+                sigma_v: 0.05,
+                sigma_steer: 0.007,
+                sigma_v_per_speed: 0.01,
+                sigma_steer_per_speed: 0.001,
+            },
         },
         pose,
         &SteerControl {
@@ -107,7 +114,7 @@ fn motion_models_are_consistent() {
     );
     check(
         "ackermann",
-        &Ackermann::victoria_park(0.3, 0.05),
+        &Ackermann::victoria_park(SteerNoise::new(0.05, 0.008)),
         pose,
         &SteerControl {
             v: 3.0,
@@ -147,7 +154,7 @@ fn diff_drive_kinematics_table() {
 
 #[test]
 fn ackermann_straight_line_moves_the_laser_forward() {
-    let m = Ackermann::victoria_park(0.0, 0.0);
+    let m = Ackermann::victoria_park(SteerNoise::default());
     let p = m.predict(
         &Pose::ORIGIN,
         &SteerControl {

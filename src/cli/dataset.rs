@@ -119,10 +119,10 @@ pub struct VictoriaParkArgs {
     /// Squared Mahalanobis distance at which a new landmark becomes more likely than a match.
     #[arg(long, default_value_t = victoria_park::VpParams::default().new_landmark_d2)]
     pub new_landmark_d2: f64,
-    /// Speed noise, standard deviation added to each control, m/s (RFS-SLAM's √0.2).
+    /// Speed noise density, m/s·√s (RFS-SLAM's variance 0.2 per 0.05 s prediction: √(0.2·0.05)).
     #[arg(long, default_value_t = victoria_park::VpParams::default().sigma_v)]
     pub sigma_v: f64,
-    /// Steering noise, standard deviation added to each control, rad (RFS-SLAM's √0.025).
+    /// Steering noise density, rad·√s (RFS-SLAM's variance 0.025 per 0.05 s prediction).
     #[arg(long, default_value_t = victoria_park::VpParams::default().sigma_steer)]
     pub sigma_steer: f64,
     /// The filter's range noise, standard deviation, m (RFS-SLAM's √0.025 diverges here).
@@ -178,10 +178,10 @@ pub struct PythonRoboticsArgs {
     /// truth: 2° = 0.0349).
     #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_BEARING)]
     pub sigma_bearing: f64,
-    /// The filter's speed noise, standard deviation added to each control, m/s.
+    /// The filter's speed noise density, m/s·√s (the example's 1.0 m/s per 0.1 s step).
     #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_V)]
     pub sigma_v: f64,
-    /// The filter's yaw-rate noise, standard deviation added to each control, rad/s (20°/s).
+    /// The filter's yaw-rate noise density, rad/s·√s (the example's 20°/s per 0.1 s step).
     #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_OMEGA)]
     pub sigma_omega: f64,
     /// Filter options.
@@ -238,10 +238,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 ("sigma-v", a.sigma_v),
                 ("sigma-omega", a.sigma_omega),
             ])?;
-            let motion = Unicycle {
-                sigma_v: a.sigma_v,
-                sigma_omega: a.sigma_omega,
-            };
+            let motion = Unicycle::new(a.sigma_v, a.sigma_omega);
             let sensor = RangeBearing::from_std(a.sigma_range, a.sigma_bearing);
             let trace = python_robotics::run_with(&opts, motion, sensor)?;
             let out = a.output.out_dir("python-robotics");

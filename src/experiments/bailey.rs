@@ -12,12 +12,12 @@ use rand::{rngs::StdRng, SeedableRng};
 
 use super::metrics::{landmark_rmse, nees2, rmse};
 use super::{
-    algorithm_name, association_name, p0_from_gate, read_text, ExperimentError, FilterOptions,
-    SimReport, SimTrace,
+    algorithm_name, association_name, read_text, ExperimentError, FilterOptions, SimReport,
+    SimTrace,
 };
 use crate::fastslam::{
-    randn, wrap_angle, Association, Bicycle, FastSlam, MotionModel, Observation, Pose,
-    RangeBearing, SteerControl,
+    p0_from_gate, randn, wrap_angle, Association, Bicycle, FastSlam, MotionModel, Observation,
+    Pose, RangeBearing, SteerControl, SteerNoise,
 };
 
 /// The simulator parameters read from `config.ini`.
@@ -213,8 +213,7 @@ pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
     let mut rng = StdRng::seed_from_u64(seed);
     let exact = Bicycle {
         wheel_base: p.wheel_base,
-        sigma_v: 0.0,
-        sigma_steer: 0.0,
+        noise: SteerNoise::default(),
     };
     let (mut truth, mut dr) = (Pose::ORIGIN, Pose::ORIGIN);
     let (mut g, mut iwp, mut loops_left, mut dtsum) = (0.0f64, 0usize, p.loops, 0.0);
@@ -289,10 +288,11 @@ pub fn run(
 ) -> Result<SimTrace, ExperimentError> {
     let p = sc.params;
     let steps = simulate(sc, opts.seed);
+    // config.ini's noises are per control step: densities σ·√DT_CONTROLS.
+    let root_dt = p.dt_controls.sqrt();
     let motion = Bicycle {
         wheel_base: p.wheel_base,
-        sigma_v: p.sigma_v,
-        sigma_steer: p.sigma_g,
+        noise: SteerNoise::new(p.sigma_v * root_dt, p.sigma_g * root_dt),
     };
     let sensor = RangeBearing::from_std(p.sigma_r, p.sigma_b);
     let p0 = p0_from_gate(&sensor.r, 16.0);

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::fastslam::{
@@ -77,13 +77,6 @@ impl FilterOptions {
             ..Config::default()
         }
     }
-}
-
-/// The new-landmark likelihood `p0` equal to the density of a correct match at squared
-/// Mahalanobis distance `d2` when the innovation covariance is `2R` (a landmark seen once).
-pub fn p0_from_gate(r: &Matrix2<f64>, d2: f64) -> f64 {
-    let det = (r * 2.0).determinant().max(1e-300);
-    (-0.5 * d2).exp() / (std::f64::consts::TAU * det.sqrt())
 }
 
 /// The standard summary keys of the simulated scenarios (Bailey, PythonRobotics).

@@ -50,10 +50,7 @@ pub struct SimStep {
 /// Simulates the scenario with `seed` (the simulation's own random stream).
 pub fn simulate(seed: u64) -> Vec<SimStep> {
     let mut rng = StdRng::seed_from_u64(seed);
-    let exact = Unicycle {
-        sigma_v: 0.0,
-        sigma_omega: 0.0,
-    };
+    let exact = Unicycle::default();
     let (mut truth, mut dr) = (Pose::ORIGIN, Pose::ORIGIN);
     let mut time = 0.0;
     let mut out = Vec::new();
@@ -94,21 +91,23 @@ pub fn simulate(seed: u64) -> Vec<SimStep> {
     out
 }
 
-/// The example filter's speed noise, standard deviation added to each control, m/s.
-pub const FILTER_SIGMA_V: f64 = 1.0;
-/// The example filter's yaw-rate noise, standard deviation added to each control, rad/s (20°/s).
-pub const FILTER_SIGMA_OMEGA: f64 = 20.0 * std::f64::consts::PI / 180.0;
+/// √[`DT`]: a per-step std `s` of the example is the noise density `s·√DT`.
+const ROOT_DT: f64 = 0.316_227_766_016_837_94;
+/// The example filter's speed noise density, m/s·√s: its std of 1.0 m/s added to each 0.1 s
+/// step's control.
+pub const FILTER_SIGMA_V: f64 = 1.0 * ROOT_DT;
+/// The example filter's yaw-rate noise density, rad/s·√s: its std of 20°/s added to each 0.1 s
+/// step's control.
+pub const FILTER_SIGMA_OMEGA: f64 = 20.0 * std::f64::consts::PI / 180.0 * ROOT_DT;
 /// The example filter's range noise, standard deviation, m.
 pub const FILTER_SIGMA_RANGE: f64 = 3.0;
 /// The example filter's bearing noise, standard deviation, rad (10°).
 pub const FILTER_SIGMA_BEARING: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
-/// The filter's motion model: noise std 1.0 m/s and 20° per second on the controls.
+/// The filter's motion model: the example's noise as densities ([`FILTER_SIGMA_V`],
+/// [`FILTER_SIGMA_OMEGA`]).
 pub fn motion() -> Unicycle {
-    Unicycle {
-        sigma_v: FILTER_SIGMA_V,
-        sigma_omega: FILTER_SIGMA_OMEGA,
-    }
+    Unicycle::new(FILTER_SIGMA_V, FILTER_SIGMA_OMEGA)
 }
 
 /// The filter's sensor: std 3.0 m and 10°.
@@ -129,7 +128,7 @@ pub fn run_with(
     sensor: RangeBearing,
 ) -> Result<SimTrace, ExperimentError> {
     let steps = simulate(opts.seed);
-    let p0 = super::p0_from_gate(&sensor.r, 16.0);
+    let p0 = crate::fastslam::p0_from_gate(&sensor.r, 16.0);
     let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x5bd1_e995);
     let mut filter_time = Duration::ZERO;

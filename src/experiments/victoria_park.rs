@@ -14,11 +14,11 @@ use serde::Serialize;
 
 use super::metrics::{fit_rigid, fit_rigid_with_offset, Rigid2};
 use super::{
-    algorithm_name, association_name, p0_from_gate, parse_rows, pt, read_text, ExperimentError,
-    FilterOptions,
+    algorithm_name, association_name, parse_rows, pt, read_text, ExperimentError, FilterOptions,
 };
 use crate::fastslam::{
-    Ackermann, FastSlam, Observation, PerceptualRange, Pose, RangeBearing, SteerControl,
+    merge_by_time, p0_from_gate, Ackermann, Event, FastSlam, Observation, PerceptualRange, Pose,
+    RangeBearing, SteerControl, SteerNoise, ZeroOrderHold,
 };
 use crate::plot::{Color, Figure};
 
@@ -59,9 +59,9 @@ impl Data {
 /// Tuning of the Victoria Park run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VpParams {
-    /// Speed noise std, m/s.
+    /// Speed noise density, m/s·√s.
     pub sigma_v: f64,
-    /// Steering noise std, rad.
+    /// Steering noise density, rad·√s.
     pub sigma_steer: f64,
     /// Range noise std, m.
     pub sigma_range: f64,
@@ -80,13 +80,14 @@ pub struct VpParams {
 }
 
 impl Default for VpParams {
-    /// RFS-SLAM's odometry noise (variances 0.2 and 0.025) and range limits (5..70 m), with the
+    /// RFS-SLAM's odometry noise (variances 0.2 m²/s² and 0.025 rad² per prediction of 0.05 s,
+    /// so densities √(0.2·0.05) = 0.1 m/s·√s and √(0.025·0.05) rad·√s) and range limits (5..70 m), with the
     /// measurement noise inflated to 0.5 m and 0.03 rad: with RFS-SLAM's own 0.025 m² and
     /// 0.000025 rad² the particles degenerate (resampling at every scan) and the run diverges.
     fn default() -> Self {
         Self {
-            sigma_v: 0.2f64.sqrt(),
-            sigma_steer: 0.025f64.sqrt(),
+            sigma_v: (0.2f64 * 0.05).sqrt(),
+            sigma_steer: (0.025f64 * 0.05).sqrt(),
             sigma_range: 0.5,
             sigma_bearing: 0.03,
             min_range: 5.0,
@@ -150,13 +151,37 @@ pub struct VpTrace {
     pub map: Vec<Vector2<f64>>,
 }
 
+/// A measurement of the recording: a GPS fix (scored, not used by the filter) or a scan.
+enum VpEvent {
+    Gps(Vector2<f64>),
+    Scan(Vec<Observation>),
+}
+
+/// The detections grouped by scan time, those outside the range limits dropped, bearings turned
+/// from the laser's 0..π into the vehicle frame.
+fn scans<'a>(
+    data: &'a Data,
+    params: &'a VpParams,
+) -> impl Iterator<Item = (f64, Vec<Observation>)> + 'a {
+    data.detections
+        .chunk_by(|a, b| a[0] == b[0])
+        .map(move |scan| {
+            let obs = scan
+                .iter()
+                .filter(|[_, r, _]| *r >= params.min_range && *r <= params.max_range)
+                .map(|[_, r, b]| Observation::new(*r, b - std::f64::consts::FRAC_PI_2))
+                .collect();
+            (scan[0][0], obs)
+        })
+}
+
 /// Runs the filter over the recording.
 pub fn run(
     data: &Data,
     opts: &FilterOptions,
     params: &VpParams,
 ) -> Result<VpTrace, ExperimentError> {
-    let motion = Ackermann::victoria_park(params.sigma_v, params.sigma_steer);
+    let motion = Ackermann::victoria_park(SteerNoise::new(params.sigma_v, params.sigma_steer));
     let sensor = RangeBearing::from_std(params.sigma_range, params.sigma_bearing);
     let mut config = opts.config(p0_from_gate(&sensor.r, params.new_landmark_d2));
     config.association = crate::fastslam::Association::MaximumLikelihood;
@@ -171,65 +196,48 @@ pub fn run(
     let mut rng = StdRng::seed_from_u64(opts.seed);
     let t0 = data.inputs[0][0];
     let t_end = params.max_time.map_or(f64::INFINITY, |m| t0 + m);
-    let (mut i_in, mut i_det, mut i_gps) = (0usize, 0usize, 0usize);
-    let mut t_prev = t0;
-    let mut u = SteerControl {
+    let controls = data.inputs.iter().map(|&[t, v, steer]| {
+        let u = SteerControl { v, steer, dt: 0.0 };
+        (t, u)
+    });
+    let mut measurements: Vec<(f64, VpEvent)> = data
+        .gps
+        .iter()
+        .map(|&[t, x, y]| (t, VpEvent::Gps(Vector2::new(x, y))))
+        .collect();
+    measurements.extend(scans(data, params).map(|(t, obs)| (t, VpEvent::Scan(obs))));
+    measurements.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The car stands still until the first input; a gap in the recording is bridged by at most
+    // 10 s of motion, in predictions of at most 0.05 s.
+    let still = SteerControl {
         v: 0.0,
         steer: 0.0,
         dt: 0.0,
     };
+    let mut hold = ZeroOrderHold::new(t0, still, 0.05, 10.0);
     let (mut est_at_gps, mut gps_used, mut path) = (Vec::new(), Vec::new(), Vec::new());
     let (mut observations, mut scans) = (0usize, 0usize);
-    let advance = |slam: &mut FastSlam<Ackermann>,
-                   t: f64,
-                   u: &SteerControl,
-                   t_prev: &mut f64,
-                   rng: &mut StdRng| {
-        // A gap in the recording is bridged by at most 10 s of motion (200 predictions).
-        let mut dt = (t - *t_prev).min(10.0);
-        while dt > 1e-9 {
-            let step = dt.min(0.05);
-            slam.predict(&SteerControl { dt: step, ..*u }, rng);
-            dt -= step;
-        }
-        *t_prev = t.max(*t_prev);
-    };
     let start = Instant::now();
-    loop {
-        let ti = data.inputs.get(i_in).map_or(f64::INFINITY, |r| r[0]);
-        let td = data.detections.get(i_det).map_or(f64::INFINITY, |r| r[0]);
-        let tg = data.gps.get(i_gps).map_or(f64::INFINITY, |r| r[0]);
-        let t = ti.min(td).min(tg);
-        if !t.is_finite() || t > t_end {
+    for (t, event) in merge_by_time(controls, measurements) {
+        if t > t_end {
             break;
         }
-        if tg <= t {
-            let m = slam.mean_pose();
-            est_at_gps.push(m);
-            gps_used.push(Vector2::new(data.gps[i_gps][1], data.gps[i_gps][2]));
-            i_gps += 1;
-        } else if ti <= t {
-            advance(&mut slam, ti, &u, &mut t_prev, &mut rng);
-            u = SteerControl {
-                v: data.inputs[i_in][1],
-                steer: data.inputs[i_in][2],
-                dt: 0.0,
-            };
-            i_in += 1;
-        } else {
-            advance(&mut slam, td, &u, &mut t_prev, &mut rng);
-            let mut obs = Vec::new();
-            while i_det < data.detections.len() && data.detections[i_det][0] == td {
-                let [_, r, b] = data.detections[i_det];
-                if r >= params.min_range && r <= params.max_range {
-                    obs.push(Observation::new(r, b - std::f64::consts::FRAC_PI_2));
-                }
-                i_det += 1;
+        match event {
+            Event::Measurement(VpEvent::Gps(fix)) => {
+                est_at_gps.push(slam.mean_pose());
+                gps_used.push(fix);
             }
-            observations += obs.len();
-            scans += 1;
-            slam.update(&obs, &mut rng);
-            path.push(slam.mean_pose().xy());
+            Event::Control(u) => {
+                hold.advance_to(t, |u| slam.predict(u, &mut rng));
+                hold.set(u);
+            }
+            Event::Measurement(VpEvent::Scan(obs)) => {
+                hold.advance_to(t, |u| slam.predict(u, &mut rng));
+                observations += obs.len();
+                scans += 1;
+                slam.update(&obs, &mut rng);
+                path.push(slam.mean_pose().xy());
+            }
         }
     }
     let wall = start.elapsed().as_secs_f64();
@@ -247,7 +255,7 @@ pub fn run(
             *g,
         )
     }));
-    let duration = (t_prev - t0).max(0.0);
+    let duration = (hold.time() - t0).max(0.0);
     let best = slam.best_map();
     let report = VpReport {
         rmse_gps_m: rmse,

@@ -1,0 +1,376 @@
+//! Vehicle models driven by timed controls (speed and turn rate or steering angle held for `dt`
+//! seconds), with continuous-time noise.
+//!
+//! # Noise
+//! The noise on each control component is white noise of density `σ` (the speed's in m/s·√s,
+//! the turn rate's in rad/s·√s, the steering angle's in rad·√s), optionally growing with the
+//! speed `|v|`: the density is `√(σ² + (k·|v|)²)` with `k` in √s (speed), rad/m·√s (turn
+//! rate) or rad·s/m·√s (steering). Over a step of `dt` seconds the control held for that step
+//! gets Gaussian noise of std
+//!
+//! ```text
+//! std = √((σ² + (k·|v|)²) / dt)
+//! ```
+//!
+//! so the spread of the integrated speed (and of the heading) after `T` seconds is `σ·√T` however
+//! `T` is cut into steps: 1 step of 1 s and 100 steps of 0.01 s give the same spread. A step with
+//! `dt ≤ 0` does not move and adds no noise. To reuse a per-step std `s` that was tuned for a
+//! fixed step `dt`, take `σ = s·√dt`.
+//!
+//! The bicycle's and the Ackermann car's heading rate multiplies speed and steering, so there the
+//! heading spread also grows with finer cuts by the factor `E[v²]/v² = 1 + σ_v²/(v²·dt)`: small
+//! while the speed noise is small beside the speed.
+//!
+//! The discrete models are first order in `dt` (the position moves along the old heading), so the
+//! spread *across* the track, which comes from heading noise accumulated during the motion,
+//! converges as the steps shrink rather than being the same for every cut.
+
+use nalgebra::{Matrix2, Matrix3, Matrix3x2};
+use rand::Rng;
+
+use super::geometry::{randn, wrap_angle};
+use super::motion::{map_control_noise, MotionModel};
+use super::pose::Pose;
+
+/// A control held for a duration: what a time-ordered stream of controls needs to be cut into
+/// steps (see [`crate::ZeroOrderHold`]).
+pub trait TimedControl: Clone {
+    /// The duration, s.
+    fn dt(&self) -> f64;
+    /// The same control held for `dt` seconds.
+    fn with_dt(&self, dt: f64) -> Self;
+}
+
+/// The std of one step's noise for density `sigma` and speed term `per_speed·|v|` over `dt`.
+fn step_std(sigma: f64, per_speed: f64, v: f64, dt: f64) -> f64 {
+    if dt > 0.0 {
+        ((sigma * sigma + (per_speed * v).powi(2)) / dt).sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// A speed and turn-rate control held for `dt` seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityControl {
+    /// Forward speed, m/s.
+    pub v: f64,
+    /// Turn rate, rad/s.
+    pub omega: f64,
+    /// Duration, s.
+    pub dt: f64,
+}
+
+impl TimedControl for VelocityControl {
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn with_dt(&self, dt: f64) -> Self {
+        Self { dt, ..*self }
+    }
+}
+
+/// The unicycle of the PythonRobotics example: `x += dt·v·cos θ`, `y += dt·v·sin θ`,
+/// `θ += dt·ω` (the old heading moves the position), continuous noise on `(v, ω)` (see the
+/// [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Unicycle {
+    /// Speed noise density σ_v, m/s·√s.
+    pub sigma_v: f64,
+    /// Turn-rate noise density σ_ω, rad/s·√s.
+    pub sigma_omega: f64,
+    /// Speed noise density per unit speed, √s (0: none).
+    pub sigma_v_per_speed: f64,
+    /// Turn-rate noise density per unit speed, rad/m·√s (0: none).
+    pub sigma_omega_per_speed: f64,
+}
+
+impl Unicycle {
+    /// A unicycle with noise densities `sigma_v` (m/s·√s) and `sigma_omega` (rad/s·√s) and no
+    /// speed-proportional terms.
+    pub const fn new(sigma_v: f64, sigma_omega: f64) -> Self {
+        Self {
+            sigma_v,
+            sigma_omega,
+            sigma_v_per_speed: 0.0,
+            sigma_omega_per_speed: 0.0,
+        }
+    }
+
+    /// The per-step stds of `(v, ω)` for control `u`.
+    pub fn control_std(&self, u: &VelocityControl) -> (f64, f64) {
+        (
+            step_std(self.sigma_v, self.sigma_v_per_speed, u.v, u.dt),
+            step_std(self.sigma_omega, self.sigma_omega_per_speed, u.v, u.dt),
+        )
+    }
+
+    fn jacobian_control(&self, pose: &Pose, u: &VelocityControl) -> Matrix3x2<f64> {
+        let (s, c) = pose.theta.sin_cos();
+        Matrix3x2::new(u.dt * c, 0.0, u.dt * s, 0.0, 0.0, u.dt)
+    }
+}
+
+impl MotionModel for Unicycle {
+    type Control = VelocityControl;
+
+    fn predict(&self, pose: &Pose, u: &VelocityControl) -> Pose {
+        Pose::new(
+            pose.x + u.dt * pose.theta.cos() * u.v,
+            pose.y + u.dt * pose.theta.sin() * u.v,
+            wrap_angle(pose.theta + u.dt * u.omega),
+        )
+    }
+
+    fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &VelocityControl, rng: &mut R) -> Pose {
+        let (sv, sw) = self.control_std(u);
+        let noisy = VelocityControl {
+            v: u.v + sv * randn(rng),
+            omega: u.omega + sw * randn(rng),
+            dt: u.dt,
+        };
+        self.predict(pose, &noisy)
+    }
+
+    fn jacobian_pose(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
+        let (s, c) = pose.theta.sin_cos();
+        Matrix3::new(
+            1.0,
+            0.0,
+            -u.dt * u.v * s,
+            0.0,
+            1.0,
+            u.dt * u.v * c,
+            0.0,
+            0.0,
+            1.0,
+        )
+    }
+
+    fn process_noise(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
+        let (sv, sw) = self.control_std(u);
+        let m = Matrix2::new(sv * sv, 0.0, 0.0, sw * sw);
+        map_control_noise(&self.jacobian_control(pose, u), &m)
+    }
+}
+
+/// A speed and steering-angle control held for `dt` seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteerControl {
+    /// Speed, m/s.
+    pub v: f64,
+    /// Steering angle, rad.
+    pub steer: f64,
+    /// Duration, s.
+    pub dt: f64,
+}
+
+impl TimedControl for SteerControl {
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn with_dt(&self, dt: f64) -> Self {
+        Self { dt, ..*self }
+    }
+}
+
+/// Continuous noise on a speed and steering-angle control (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SteerNoise {
+    /// Speed noise density σ_v, m/s·√s.
+    pub sigma_v: f64,
+    /// Steering noise density σ_g, rad·√s.
+    pub sigma_steer: f64,
+    /// Speed noise density per unit speed, √s (0: none).
+    pub sigma_v_per_speed: f64,
+    /// Steering noise density per unit speed, rad·s/m·√s (0: none).
+    pub sigma_steer_per_speed: f64,
+}
+
+impl SteerNoise {
+    /// Densities `sigma_v` (m/s·√s) and `sigma_steer` (rad·√s), no speed-proportional terms.
+    pub const fn new(sigma_v: f64, sigma_steer: f64) -> Self {
+        Self {
+            sigma_v,
+            sigma_steer,
+            sigma_v_per_speed: 0.0,
+            sigma_steer_per_speed: 0.0,
+        }
+    }
+
+    /// The per-step stds of `(v, steer)` for control `u`.
+    pub fn control_std(&self, u: &SteerControl) -> (f64, f64) {
+        (
+            step_std(self.sigma_v, self.sigma_v_per_speed, u.v, u.dt),
+            step_std(self.sigma_steer, self.sigma_steer_per_speed, u.v, u.dt),
+        )
+    }
+
+    fn sample<R: Rng + ?Sized>(&self, u: &SteerControl, rng: &mut R) -> SteerControl {
+        let (sv, sg) = self.control_std(u);
+        SteerControl {
+            v: u.v + sv * randn(rng),
+            steer: u.steer + sg * randn(rng),
+            dt: u.dt,
+        }
+    }
+
+    fn covariance(&self, u: &SteerControl) -> Matrix2<f64> {
+        let (sv, sg) = self.control_std(u);
+        Matrix2::new(sv * sv, 0.0, 0.0, sg * sg)
+    }
+}
+
+/// The bicycle model of Tim Bailey's simulator: `x += v·dt·cos(g + θ)`, `y += v·dt·sin(g + θ)`,
+/// `θ += v·dt·sin(g)/WB`, continuous noise on `(v, g)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bicycle {
+    /// Wheel base, m.
+    pub wheel_base: f64,
+    /// The control noise.
+    pub noise: SteerNoise,
+}
+
+impl Bicycle {
+    fn jacobian_control(&self, pose: &Pose, u: &SteerControl) -> Matrix3x2<f64> {
+        let (s, c) = (u.steer + pose.theta).sin_cos();
+        let (sg, cg) = u.steer.sin_cos();
+        Matrix3x2::new(
+            u.dt * c,
+            -u.v * u.dt * s,
+            u.dt * s,
+            u.v * u.dt * c,
+            u.dt * sg / self.wheel_base,
+            u.v * u.dt * cg / self.wheel_base,
+        )
+    }
+}
+
+impl MotionModel for Bicycle {
+    type Control = SteerControl;
+
+    fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
+        let a = u.steer + pose.theta;
+        Pose::new(
+            pose.x + u.v * u.dt * a.cos(),
+            pose.y + u.v * u.dt * a.sin(),
+            wrap_angle(pose.theta + u.v * u.dt * u.steer.sin() / self.wheel_base),
+        )
+    }
+
+    fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &SteerControl, rng: &mut R) -> Pose {
+        self.predict(pose, &self.noise.sample(u, rng))
+    }
+
+    fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
+        let (s, c) = (u.steer + pose.theta).sin_cos();
+        Matrix3::new(
+            1.0,
+            0.0,
+            -u.v * u.dt * s,
+            0.0,
+            1.0,
+            u.v * u.dt * c,
+            0.0,
+            0.0,
+            1.0,
+        )
+    }
+
+    fn process_noise(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
+        map_control_noise(&self.jacobian_control(pose, u), &self.noise.covariance(u))
+    }
+}
+
+/// Guivant and Nebot's Ackermann model of the Victoria Park car. The pose is the *laser's*
+/// position and the vehicle heading; the control is the rear-left wheel's encoder speed and the
+/// steering angle. With `v_c = v_e / (1 − tan(α)·H/L)`:
+/// `x += dt·(v_c cos φ − v_c/L·tan α·(a sin φ + b cos φ))`,
+/// `y += dt·(v_c sin φ + v_c/L·tan α·(a cos φ − b sin φ))`, `φ += dt·v_c/L·tan α`;
+/// continuous noise on `(v_e, α)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ackermann {
+    /// Rear-to-front axle distance L, m.
+    pub l: f64,
+    /// Encoder wheel offset from the centre line H, m.
+    pub h: f64,
+    /// Laser ahead of the rear axle a, m.
+    pub a: f64,
+    /// Laser to the side b, m.
+    pub b: f64,
+    /// The control noise.
+    pub noise: SteerNoise,
+}
+
+impl Ackermann {
+    /// The Victoria Park car (L = 2.83, H = 0.76, a = 3.78, b = 0.50) with the given noise.
+    pub fn victoria_park(noise: SteerNoise) -> Self {
+        Self {
+            l: 2.83,
+            h: 0.76,
+            a: 3.78,
+            b: 0.50,
+            noise,
+        }
+    }
+
+    fn jacobian_control(&self, pose: &Pose, u: &SteerControl) -> Matrix3x2<f64> {
+        let (ev, es) = (1e-6 * (1.0 + u.v.abs()), 1e-7);
+        let at = |v: f64, steer: f64| {
+            self.raw_predict(pose, &SteerControl { v, steer, dt: u.dt })
+                .to_vector()
+        };
+        let dv = (at(u.v + ev, u.steer) - at(u.v - ev, u.steer)) / (2.0 * ev);
+        let ds = (at(u.v, u.steer + es) - at(u.v, u.steer - es)) / (2.0 * es);
+        Matrix3x2::from_columns(&[dv, ds])
+    }
+
+    /// The successor without heading wrapping (smooth for finite differences).
+    fn raw_predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
+        let tan_a = u.steer.tan();
+        let vc = u.v / (1.0 - tan_a * self.h / self.l);
+        let (s, c) = pose.theta.sin_cos();
+        let k = vc / self.l * tan_a;
+        Pose::new(
+            pose.x + u.dt * (vc * c - k * (self.a * s + self.b * c)),
+            pose.y + u.dt * (vc * s + k * (self.a * c - self.b * s)),
+            pose.theta + u.dt * k,
+        )
+    }
+}
+
+impl MotionModel for Ackermann {
+    type Control = SteerControl;
+
+    fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
+        let mut p = self.raw_predict(pose, u);
+        p.theta = wrap_angle(p.theta);
+        p
+    }
+
+    fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &SteerControl, rng: &mut R) -> Pose {
+        self.predict(pose, &self.noise.sample(u, rng))
+    }
+
+    fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
+        let tan_a = u.steer.tan();
+        let vc = u.v / (1.0 - tan_a * self.h / self.l);
+        let (s, c) = pose.theta.sin_cos();
+        let k = vc / self.l * tan_a;
+        Matrix3::new(
+            1.0,
+            0.0,
+            u.dt * (-vc * s - k * (self.a * c - self.b * s)),
+            0.0,
+            1.0,
+            u.dt * (vc * c + k * (-self.a * s - self.b * c)),
+            0.0,
+            0.0,
+            1.0,
+        )
+    }
+
+    fn process_noise(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
+        map_control_noise(&self.jacobian_control(pose, u), &self.noise.covariance(u))
+    }
+}
