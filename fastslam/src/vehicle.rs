@@ -1,29 +1,5 @@
 //! Vehicle models driven by timed controls (speed and turn rate or steering angle held for `dt`
-//! seconds), with continuous-time noise.
-//!
-//! # Noise
-//! The noise on each control component is white noise of density `σ` (the speed's in m/s·√s,
-//! the turn rate's in rad/s·√s, the steering angle's in rad·√s), optionally growing with the
-//! speed `|v|`: the density is `√(σ² + (k·|v|)²)` with `k` in √s (speed), rad/m·√s (turn
-//! rate) or rad·s/m·√s (steering). Over a step of `dt` seconds the control held for that step
-//! gets Gaussian noise of std
-//!
-//! ```text
-//! std = √((σ² + (k·|v|)²) / dt)
-//! ```
-//!
-//! so the spread of the integrated speed (and of the heading) after `T` seconds is `σ·√T` however
-//! `T` is cut into steps: 1 step of 1 s and 100 steps of 0.01 s give the same spread. A step with
-//! `dt ≤ 0` does not move and adds no noise. To reuse a per-step std `s` that was tuned for a
-//! fixed step `dt`, take `σ = s·√dt`.
-//!
-//! The bicycle's and the Ackermann car's heading rate multiplies speed and steering, so there the
-//! heading spread also grows with finer cuts by the factor `E[v²]/v² = 1 + σ_v²/(v²·dt)`: small
-//! while the speed noise is small beside the speed.
-//!
-//! The discrete models are first order in `dt` (the position moves along the old heading), so the
-//! spread *across* the track, which comes from heading noise accumulated during the motion,
-//! converges as the steps shrink rather than being the same for every cut.
+//! seconds), with continuous-time noise (documented on [`SteerNoise`]).
 
 use nalgebra::{Matrix2, Matrix3, Matrix3x2};
 use rand::Rng;
@@ -71,8 +47,8 @@ impl TimedControl for VelocityControl {
 }
 
 /// The unicycle of the PythonRobotics example: `x += dt·v·cos θ`, `y += dt·v·sin θ`,
-/// `θ += dt·ω` (the old heading moves the position), continuous noise on `(v, ω)` (see the
-/// [module docs](self)).
+/// `θ += dt·ω` (the old heading moves the position), continuous noise on `(v, ω)` (the
+/// same noise model as [`SteerNoise`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Unicycle {
     /// Speed noise density σ_v, m/s·√s.
@@ -174,7 +150,31 @@ impl TimedControl for SteerControl {
     }
 }
 
-/// Continuous noise on a speed and steering-angle control (see the [module docs](self)).
+/// Continuous noise on a speed and steering-angle control; [`Unicycle`] has the same on a speed and
+/// turn-rate control.
+///
+/// The noise on each control component is white noise of density `σ` (the speed's in m/s·√s,
+/// the turn rate's in rad/s·√s, the steering angle's in rad·√s), optionally growing with the
+/// speed `|v|`: the density is `√(σ² + (k·|v|)²)` with `k` in √s (speed), rad/m·√s (turn
+/// rate) or rad·s/m·√s (steering). Over a step of `dt` seconds the control held for that step
+/// gets Gaussian noise of std
+///
+/// ```text
+/// std = √((σ² + (k·|v|)²) / dt)
+/// ```
+///
+/// so the spread of the integrated speed (and of the heading) after `T` seconds is `σ·√T` however
+/// `T` is cut into steps: 1 step of 1 s and 100 steps of 0.01 s give the same spread. A step with
+/// `dt ≤ 0` does not move and adds no noise. To reuse a per-step std `s` that was tuned for a
+/// fixed step `dt`, take `σ = s·√dt`.
+///
+/// The bicycle's and the Ackermann car's heading rate multiplies speed and steering, so there the
+/// heading spread also grows with finer cuts by the factor `E[v²]/v² = 1 + σ_v²/(v²·dt)`: small
+/// while the speed noise is small beside the speed.
+///
+/// The discrete models are first order in `dt` (the position moves along the old heading), so the
+/// spread *across* the track, which comes from heading noise accumulated during the motion,
+/// converges as the steps shrink rather than being the same for every cut.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SteerNoise {
     /// Speed noise density σ_v, m/s·√s.
