@@ -50,5 +50,6 @@ pub mod client;
 
 pub mod experiments;
 pub use khepera_fastslam as fastslam;
+pub mod input;
 pub mod plot;
 pub mod slam;

@@ -2,10 +2,8 @@
 
 mod cli;
 
-use clap::Parser;
-
 fn main() {
-    let args = cli::Cli::parse();
+    let args = cli::Cli::parse_args();
     cli::init_logging(args.verbose, args.quiet);
     if let Err(err) = cli::run(args.command) {
         eprintln!("khepera: error: {err:#}");

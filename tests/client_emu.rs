@@ -344,7 +344,9 @@ fn the_bridge_is_transparent_to_the_conformance_suite() {
     let addr = handle.addr;
     let server = {
         let handle = handle.clone();
-        std::thread::spawn(move || khepera::client::bridge::serve(&mut serial, listener, &handle))
+        std::thread::spawn(move || {
+            khepera::client::bridge::serve(&mut serial, listener, &handle, &Default::default())
+        })
     };
     let stream = std::net::TcpStream::connect(addr).expect("connect");
     let mut robot = Client::new(stream, fast()).expect("client over TCP");

@@ -301,6 +301,9 @@ fn a_recorded_session_replays_to_the_same_map() {
                 "7",
                 "--sensor-model",
                 "weighted",
+                // The link clock: time passes only with the exchanges, no need to pace polls.
+                "--poll-interval-ms",
+                "0",
                 "--out",
             ])
             .arg(&out)
@@ -408,7 +411,16 @@ fn a_noisy_line_does_not_end_the_run_nor_corrupt_the_odometry() {
     });
     let out = probe.path().join("run");
     let o = Command::new(khepera_binary())
-        .args(["slam", "--seed", "1", "--timeout-ms", "50", "--port"])
+        .args([
+            "slam",
+            "--seed",
+            "1",
+            "--timeout-ms",
+            "50",
+            "--poll-interval-ms",
+            "0",
+        ])
+        .arg("--port")
         .arg(&emu.link)
         .arg("--out")
         .arg(&out)

@@ -56,10 +56,15 @@ impl FaultSpec {
             stall_rate: DEFAULT_STALL_RATE,
             ..FaultSpec::default()
         };
+        let mut seen: Vec<&str> = Vec::new();
         for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let (key, value) = item
                 .split_once('=')
                 .ok_or_else(|| fail(format!("{item:?} is not key=value")))?;
+            if seen.contains(&key) {
+                return Err(fail(format!("{key} is given twice")));
+            }
+            seen.push(key);
             let prob = |v: &str| -> Result<f64> {
                 let p: f64 = v
                     .parse()
@@ -173,6 +178,8 @@ mod tests {
             ("drop=x", "not a number"),
             ("stall=-1", "not 0..600000"),
             ("wobble=0.1", "unknown key"),
+            ("corrupt=0.1,corrupt=0.2", "corrupt is given twice"),
+            ("drop=NaN", "not in 0..1"),
         ];
         for (spec, want) in bad {
             let e = FaultSpec::parse(spec).unwrap_err().to_string();

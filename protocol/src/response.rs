@@ -4,10 +4,13 @@ use std::fmt::Write as _;
 
 use crate::command::{Command, CommandKind, MAX_TURRET_ID};
 use crate::error::{RangeError, ReplyParseError};
-use crate::fields::{parse_int, split_fields};
+use crate::fields::parse_reply_int;
 
 /// Largest value of a 10-bit reading (proximity, ambient, A/D).
 pub const MAX_READING: u16 = 1023;
+/// Largest absolute measured wheel speed an `e` reply may carry, pulses per 10 ms: twice the
+/// top speed of 127 (a wheel driven by its own motor cannot turn faster; more is a changed digit).
+pub const MAX_MEASURED_SPEED: i32 = 254;
 /// The exact text of the unknown-command reply (spec 2.3).
 pub const COMMAND_NOT_FOUND: &str = "Command not found";
 /// The message of the firmware's reply to a malformed command (spec 2.3 and 7).
@@ -135,7 +138,8 @@ pub enum Response {
         /// The protocol version text.
         protocol: String,
     },
-    /// `e,left,right`: measured wheel speeds in pulses per 10 ms.
+    /// `e,left,right`: measured wheel speeds in pulses per 10 ms, each within
+    /// ±[`MAX_MEASURED_SPEED`].
     ///
     /// Wire: `e,10,-10\r\n`.
     Speed {
@@ -258,6 +262,19 @@ impl Response {
                 Ok(())
             }
             Response::Analog(v) => reading("analog value", *v),
+            Response::Speed { left, right } => [*left, *right].iter().try_for_each(|v| {
+                if v.abs() <= MAX_MEASURED_SPEED {
+                    Ok(())
+                } else {
+                    Err(RangeError {
+                        command: "reply",
+                        field: "measured speed",
+                        value: (*v).into(),
+                        min: (-MAX_MEASURED_SPEED).into(),
+                        max: MAX_MEASURED_SPEED.into(),
+                    })
+                }
+            }),
             Response::Proximity(vs) => vs.iter().try_for_each(|v| reading("proximity value", *v)),
             Response::Ambient(vs) => vs.iter().try_for_each(|v| reading("ambient value", *v)),
             Response::Turret { id, reply } => {
@@ -398,7 +415,7 @@ impl Response {
             _ => {}
         }
         let kind = CommandKind::from_letter(first.to_ascii_uppercase()).ok_or_else(unknown)?;
-        let fields: Vec<&str> = body.map(split_fields).unwrap_or_default();
+        let fields: Vec<&str> = body.map(|b| b.split(',').collect()).unwrap_or_default();
         let count = |n: usize| {
             if fields.len() == n {
                 Ok(())
@@ -412,7 +429,7 @@ impl Response {
         };
         let int =
             |i: usize, name: &'static str, min: i64, max: i64| -> Result<i64, ReplyParseError> {
-                let v = parse_int(fields[i])
+                let v = parse_reply_int(fields[i])
                     .ok_or_else(|| bad_field(first, name, fields[i], "not an integer"))?;
                 if (min..=max).contains(&v) {
                     Ok(v)
@@ -438,9 +455,13 @@ impl Response {
         Ok(match kind {
             CommandKind::ReadSpeed => {
                 count(2)?;
+                let speed = |i: usize, name: &'static str| {
+                    let max = i64::from(MAX_MEASURED_SPEED);
+                    int(i, name, -max, max).map(|v| v as i32)
+                };
                 Response::Speed {
-                    left: i32_at(0, "speed_left")?,
-                    right: i32_at(1, "speed_right")?,
+                    left: speed(0, "speed_left")?,
+                    right: speed(1, "speed_right")?,
                 }
             }
             CommandKind::ReadPosition => {
@@ -498,7 +519,7 @@ fn bad_field(
 }
 
 fn parse_version(body: Option<&str>) -> Result<Response, ReplyParseError> {
-    let fields: Vec<&str> = body.map(split_fields).unwrap_or_default();
+    let fields: Vec<&str> = body.map(|b| b.split(',').collect()).unwrap_or_default();
     if fields.len() != 2 {
         return Err(ReplyParseError::FieldCount {
             letter: 'b',
@@ -524,7 +545,7 @@ fn parse_turret(body: Option<&str>) -> Result<Response, ReplyParseError> {
         got: 0,
     })?;
     let (id_text, reply) = body.split_once(',').unwrap_or((body, ""));
-    let id = parse_int(id_text)
+    let id = parse_reply_int(id_text)
         .filter(|v| (0..=i64::from(MAX_TURRET_ID)).contains(v))
         .ok_or_else(|| bad_field('t', "turret id", id_text, "not a turret id 0..=31"))?;
     if !printable(reply) {

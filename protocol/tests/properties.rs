@@ -84,11 +84,12 @@ fn wheel_status() -> impl Strategy<Value = khepera_protocol::WheelStatus> {
 /// Every valid reply.
 fn response() -> impl Strategy<Value = Response> {
     let version = "[A-Za-z0-9._-]{1,32}";
+    let speed = -254..=254i32;
     let readings = prop::array::uniform8(0..=1023u16);
     prop_oneof![
         select(AckKind::ALL.to_vec()).prop_map(Response::Ack),
         (version, version).prop_map(|(bios, protocol)| Response::Version { bios, protocol }),
-        (any::<i32>(), any::<i32>()).prop_map(|(left, right)| Response::Speed { left, right }),
+        (speed.clone(), speed).prop_map(|(left, right)| Response::Speed { left, right }),
         (any::<i32>(), any::<i32>()).prop_map(|(left, right)| Response::Position { left, right }),
         (0..=1023u16).prop_map(Response::Analog),
         (wheel_status(), wheel_status())
@@ -153,6 +154,24 @@ proptest! {
         let mut decoder = LineDecoder::default();
         decoder.push(&bytes);
         prop_assert_eq!(decode_all(&mut decoder), vec![Ok(line)]);
+    }
+
+    #[test]
+    fn a_letter_in_a_numeric_reply_is_refused(
+        r in response().prop_filter("numeric replies", |r| {
+            matches!(r.letter(), Some('e' | 'h' | 'i' | 'k' | 'n' | 'o' | 'r')) && r.to_line().is_ok_and(|l| l.len() > 1)
+        }),
+        at in any::<prop::sample::Index>(),
+        by in "[!-~]".prop_filter("not a digit nor a sign", |s| !s.starts_with(|c: char| c.is_ascii_digit() || c == '-')),
+    ) {
+        let line = r.to_line().expect("valid reply");
+        let at = 1 + at.index(line.len() - 1);
+        let mut changed = line.clone().into_bytes();
+        changed[at] = by.as_bytes()[0];
+        let changed = String::from_utf8(changed).expect("ASCII");
+        if changed != line {
+            prop_assert!(Response::parse(&changed).is_err(), "{} accepted as {:?}", changed, Response::parse(&changed));
+        }
     }
 
     #[test]

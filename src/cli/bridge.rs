@@ -1,8 +1,9 @@
 //! `khepera bridge`: share one serial robot with several TCP clients.
 
 use std::net::SocketAddr;
+use std::time::Duration;
 
-use khepera::client::bridge;
+use khepera::client::bridge::{self, BridgeConfig, BridgeHandle};
 
 use super::common::Connection;
 
@@ -21,9 +22,71 @@ pub struct Args {
     /// Allow a non-loopback listen address.
     #[arg(long)]
     pub allow_remote: bool,
+    /// Most TCP clients served at once; one more gets `refused: too many clients (N)`.
+    #[arg(long, value_name = "N", default_value_t = bridge::MAX_CLIENTS)]
+    pub max_clients: usize,
+    /// Disconnect a client that sends nothing for this long, seconds (it gets `refused: idle …`;
+    /// 0: never).
+    #[arg(long, value_name = "SECONDS", default_value_t = bridge::IDLE_TIMEOUT.as_secs())]
+    pub idle_timeout: u64,
+    /// While the robot moves, stop it (D,0,0) when no client has sent a line for this long,
+    /// seconds (0: never).
+    #[arg(long, value_name = "SECONDS", default_value_t = bridge::WATCHDOG.as_secs())]
+    pub watchdog: u64,
+    /// Leave the robot moving when the last client disconnects (default: stop it with D,0,0).
+    #[arg(long)]
+    pub keep_moving: bool,
 }
 
-/// Runs the bridge until the serial link fails (or the process is stopped).
+impl Args {
+    /// The bridge configuration these flags describe, checked.
+    pub fn config(&self) -> anyhow::Result<BridgeConfig> {
+        if !(1..=1024).contains(&self.max_clients) {
+            anyhow::bail!("--max-clients {} is not in 1..=1024", self.max_clients);
+        }
+        if self.idle_timeout > 86_400 {
+            anyhow::bail!(
+                "--idle-timeout {} is not in 0..=86400 seconds",
+                self.idle_timeout
+            );
+        }
+        if self.watchdog > 86_400 {
+            anyhow::bail!("--watchdog {} is not in 0..=86400 seconds", self.watchdog);
+        }
+        Ok(BridgeConfig {
+            max_clients: self.max_clients,
+            idle_timeout: (self.idle_timeout > 0).then(|| Duration::from_secs(self.idle_timeout)),
+            stop_when_alone: !self.keep_moving,
+            watchdog: (self.watchdog > 0).then(|| Duration::from_secs(self.watchdog)),
+        })
+    }
+}
+
+/// Stops the bridge on SIGINT or SIGTERM (it then sends D,0,0 and exits).
+fn stop_on_signals(handle: BridgeHandle) {
+    std::thread::spawn(move || {
+        let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+        else {
+            return;
+        };
+        rt.block_on(async {
+            use tokio::signal::unix::{signal, SignalKind};
+            let Ok(mut term) = signal(SignalKind::terminate()) else {
+                return;
+            };
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+        });
+        eprintln!("khepera bridge: stopping the robot and exiting");
+        handle.stop();
+    });
+}
+
+/// Runs the bridge until the serial link fails, SIGINT or SIGTERM; the robot is stopped on exit.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.listen.ip().is_loopback() && !args.allow_remote {
         anyhow::bail!(
@@ -32,9 +95,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.listen
         );
     }
+    let config = args.config()?;
     let mut client = args.connection.connect()?;
     let (listener, handle) = bridge::bind(args.listen)?;
+    stop_on_signals(handle.clone());
     println!("bridge listening on {}", handle.addr);
-    bridge::serve(&mut client, listener, &handle)?;
+    bridge::serve(&mut client, listener, &handle, &config)?;
     Ok(())
 }

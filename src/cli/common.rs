@@ -1,14 +1,13 @@
 //! The connection flags every robot-facing subcommand shares, and the line handler of `send`,
 //! `console` and `bridge`.
 
-use std::net::TcpStream;
 use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context as _;
 use clap::ValueEnum;
 use khepera::client::{
-    Client, ClientConfig, LoggingTransport, ReplayTransport, SerialTransport, Transport,
+    Client, ClientConfig, LoggingTransport, ReplayTransport, SerialTransport, TcpLink, Transport,
 };
 use khepera::protocol::{ControlMode, Eol, Response, RobotUnits, WheelStatus};
 
@@ -69,10 +68,8 @@ impl Connection {
 
     fn transport(&self) -> anyhow::Result<AnyTransport> {
         if let Some(addr) = self.port.strip_prefix("tcp:") {
-            let stream =
-                TcpStream::connect(addr).with_context(|| format!("connecting to {addr}"))?;
-            stream.set_nodelay(true)?;
-            return Ok(Box::new(stream));
+            let link = TcpLink::connect(addr).with_context(|| format!("connecting to {addr}"))?;
+            return Ok(Box::new(link));
         }
         if let Some(file) = self.port.strip_prefix("replay:") {
             let replay = ReplayTransport::open(file)

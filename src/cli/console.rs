@@ -1,7 +1,7 @@
 //! `khepera console`: an interactive, protocol-aware console with history.
 
-use std::io::{BufRead, IsTerminal};
-use std::path::PathBuf;
+use std::io::{BufRead, IsTerminal, Read};
+use std::path::{Path, PathBuf};
 
 use khepera::client::{Client, ErrorKind, Transport};
 
@@ -23,6 +23,43 @@ pub struct Args {
     /// Do not send `D,0,0` when leaving.
     #[arg(long)]
     pub no_stop: bool,
+}
+
+/// Largest history file loaded, bytes.
+pub const MAX_HISTORY_BYTES: u64 = 1 << 20;
+/// Longest input line read from standard input, bytes.
+pub const MAX_INPUT_LINE: u64 = 4096;
+
+/// True when `path` is a regular file of at most [`MAX_HISTORY_BYTES`] (the history is optional:
+/// anything else is skipped with a warning, never read).
+fn history_is_loadable(path: &Path) -> bool {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() && m.len() <= MAX_HISTORY_BYTES => true,
+        Ok(_) => {
+            log::warn!(
+                "history {} skipped: not a regular file of at most {MAX_HISTORY_BYTES} bytes",
+                path.display()
+            );
+            false
+        }
+        Err(_) => false,
+    }
+}
+
+/// The next line of `input` (without its terminator), `None` at the end; a line longer than
+/// [`MAX_INPUT_LINE`] is an error.
+fn next_line(input: &mut impl BufRead) -> anyhow::Result<Option<String>> {
+    let mut bytes = Vec::new();
+    input
+        .take(MAX_INPUT_LINE + 1)
+        .read_until(b'\n', &mut bytes)?;
+    if bytes.is_empty() {
+        return Ok(None);
+    }
+    if bytes.len() as u64 > MAX_INPUT_LINE {
+        anyhow::bail!("an input line is longer than {MAX_INPUT_LINE} bytes");
+    }
+    Ok(Some(String::from_utf8_lossy(&bytes).trim_end().to_string()))
 }
 
 /// What the console does with one input line; `false` = leave.
@@ -62,8 +99,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         interactive(&mut client, &args)
     } else {
         let mut result = Ok(());
-        for line in std::io::stdin().lock().lines() {
-            match handle(&mut client, &line?) {
+        let mut input = std::io::stdin().lock();
+        while let Some(line) = next_line(&mut input)? {
+            match handle(&mut client, &line) {
                 Ok(true) => {}
                 Ok(false) => break,
                 Err(e) => {
@@ -85,7 +123,7 @@ fn interactive<T: Transport>(client: &mut Client<T>, args: &Args) -> anyhow::Res
         std::env::var_os("HOME").map(|home| PathBuf::from(home).join(".khepera_history"))
     });
     let mut editor = rustyline::DefaultEditor::new()?;
-    if let Some(path) = &history {
+    if let Some(path) = history.as_deref().filter(|p| history_is_loadable(p)) {
         let _ = editor.load_history(path);
     }
     println!("khepera console on {} (:help, :quit)", args.connection.port);

@@ -236,6 +236,8 @@ pub fn run_on_emulator(
         }
         settings.table = Some(table);
     }
+    // The emulator runs on its link clock: time passes only with the exchanges.
+    settings.poll_interval_ms = 0;
     let prepared = settings.prepare()?;
     let truth_path = out.join("truth.csv");
     let mut emu = Emulator::start(world, out, &truth_path, emu_seed, odometry_error)?;
@@ -391,7 +393,8 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
                             ..args.filter.clone()
                         },
                         model: args.model.clone(),
-                        step_timeout_s: 30.0,
+                        step_timeout_s: None,
+                        poll_interval_ms: 0,
                     };
                     let run = run_on_emulator(
                         world,

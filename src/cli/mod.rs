@@ -1,7 +1,7 @@
 //! The `khepera` subcommands, one module each. Every module has an `Args` struct and a
 //! `run(args) -> anyhow::Result<()>`; errors are printed once, in `main`.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 mod bridge;
 mod calibrate;
@@ -63,6 +63,22 @@ pub enum Command {
     Demo(demo::Args),
     /// The report's comparisons: worlds × sensor models × resampling, scored, as a table.
     SlamCompare(demo::CompareArgs),
+}
+
+/// `-1` is a value, not an unknown flag, in every subcommand (clap's default would say
+/// "unexpected argument '-1'" for `--x -1`).
+fn allow_negative_numbers(command: clap::Command) -> clap::Command {
+    command
+        .allow_negative_numbers(true)
+        .mut_subcommands(allow_negative_numbers)
+}
+
+impl Cli {
+    /// Parses the process's arguments (exits with clap's message on an error).
+    pub fn parse_args() -> Cli {
+        let matches = allow_negative_numbers(Cli::command()).get_matches();
+        Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+    }
 }
 
 /// Sets up `env_logger` from the verbosity flags (`RUST_LOG` still wins when set).

@@ -88,9 +88,14 @@ pub struct SlamSettings {
     /// The model flags.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Longest a single move may take, seconds.
-    #[arg(long, default_value_t = 30.0)]
-    pub step_timeout_s: f64,
+    /// Longest a single move may take, seconds [default: from the move: 1.5 × its time with the
+    /// J profile + 2 s].
+    #[arg(long)]
+    pub step_timeout_s: Option<f64>,
+    /// Shortest time between two K/N polls while the robot moves, ms (0: back to back, for the
+    /// emulator's link clock, where time passes only with the exchanges).
+    #[arg(long, default_value_t = 20)]
+    pub poll_interval_ms: u64,
 }
 
 /// `khepera slam`.
@@ -161,10 +166,19 @@ impl SlamSettings {
         if !(0.0..=1.0).contains(&m.slip) {
             bail!("--slip {} is not a probability in 0..=1", m.slip);
         }
-        if !(self.step_timeout_s > 0.0 && self.step_timeout_s <= 3600.0) {
+        if let Some(t) = self.step_timeout_s.filter(|t| !(*t > 0.0 && *t <= 3600.0)) {
+            bail!("--step-timeout-s {t} is not in (0, 3600]");
+        }
+        if self.poll_interval_ms > 1000 {
             bail!(
-                "--step-timeout-s {} is not in (0, 3600]",
-                self.step_timeout_s
+                "--poll-interval-ms {} is not in 0..=1000",
+                self.poll_interval_ms
+            );
+        }
+        if let (ModelArg::Weighted, Some(table)) = (self.sensor_model, &self.table) {
+            bail!(
+                "--table {} is not used by --sensor-model weighted (use lookup or likelihood)",
+                table.display()
             );
         }
         let seed = self.filter.seed.unwrap_or_else(|| {
@@ -176,7 +190,8 @@ impl SlamSettings {
             particles,
             resample,
             seed,
-            step_timeout: Duration::from_secs_f64(self.step_timeout_s),
+            step_timeout: self.step_timeout_s.map(Duration::from_secs_f64),
+            poll_interval: Duration::from_millis(self.poll_interval_ms),
             slip: m.slip,
             algorithm: self.filter.algorithm.algorithm(),
             new_landmark_likelihood: m.p0,
@@ -261,9 +276,32 @@ pub fn finish(record: &RunRecord, out: &Path, truth: Option<Truth<'_>>) -> anyho
     Ok(())
 }
 
-/// Runs `khepera slam`.
+/// Creates `out` and checks that a file can be written there.
+pub fn check_writable(out: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).map_err(|e| {
+        anyhow::anyhow!("cannot create the output directory {}: {e}", out.display())
+    })?;
+    let probe = out.join(".khepera-write-check");
+    std::fs::write(&probe, b"").map_err(|e| {
+        anyhow::anyhow!(
+            "cannot write into the output directory {}: {e}",
+            out.display()
+        )
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Runs `khepera slam`: everything it needs (plan, table, truth, world, a writable output
+/// directory) is loaded and checked before the port is opened; the run, complete or not, is saved.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let prepared = args.settings.prepare()?;
+    if let (Some(t), Some(w)) = (&args.truth, &args.world) {
+        load_truth(t, w)?;
+    } else if let Some(w) = &args.world {
+        World::load(w)?;
+    }
+    check_writable(&args.out)?;
     eprintln!(
         "khepera slam: plan {}, {} model, {} particles, seed {}",
         prepared.plan,
@@ -274,8 +312,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupt = interrupt_flag();
     let mut client = args.connection.connect()?;
     let record = drive(&mut client, &prepared, &interrupt)?;
+    // The truth file grows while the emulator runs: read it again now, and save the run
+    // without it if it has gone bad meanwhile.
     let truth = match (&args.truth, &args.world) {
-        (Some(t), Some(w)) => Some(load_truth(t, w)?),
+        (Some(t), Some(w)) => match load_truth(t, w) {
+            Ok(truth) => Some(truth),
+            Err(e) => {
+                finish(&record, &args.out, None)?;
+                bail!(
+                    "{e} (the run is saved in {} without the truth)",
+                    args.out.display()
+                );
+            }
+        },
         _ => None,
     };
     finish(

@@ -15,7 +15,7 @@
 
 use std::collections::VecDeque;
 use std::fs::File;
-use std::io::{self, BufRead, BufReader, BufWriter, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -23,8 +23,10 @@ use super::transport::Transport;
 
 /// The first line of every log.
 pub const LOG_HEADER: &str = "# khepera session log v1";
-/// The longest event line a replay accepts (a bound on memory for a corrupt file).
+/// The longest event line a replay accepts.
 const MAX_EVENT_LINE: usize = 64 * 1024;
+/// The largest session log a replay reads, bytes.
+pub const MAX_LOG_BYTES: u64 = 256 << 20;
 
 /// A direction on the wire.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -177,19 +179,19 @@ pub struct ReplayTransport {
 }
 
 impl ReplayTransport {
-    /// Loads a log file.
+    /// Loads a log file of at most [`MAX_LOG_BYTES`].
     pub fn open(path: impl AsRef<Path>) -> io::Result<ReplayTransport> {
-        let reader = BufReader::new(File::open(path)?);
+        let text = crate::input::read_text(path.as_ref(), MAX_LOG_BYTES, "session logs")
+            .map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))?;
         let mut events = Vec::new();
-        for line in reader.lines() {
-            let line = line?;
+        for line in text.lines() {
             if line.len() > MAX_EVENT_LINE {
                 return Err(io::Error::new(
                     io::ErrorKind::InvalidData,
                     "log line too long",
                 ));
             }
-            if let Some(event) = parse_event(&line) {
+            if let Some(event) = parse_event(line) {
                 events.push(event?);
             }
         }

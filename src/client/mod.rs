@@ -42,6 +42,7 @@ mod pipeline;
 mod script;
 mod serial;
 mod sync;
+mod tcp;
 mod transport;
 mod typed;
 
@@ -53,5 +54,6 @@ pub use log::{LoggingTransport, ReplayTransport};
 pub use script::{Reaction, ScriptTransport};
 pub use serial::{open_port, open_serial, OpenError, SerialTransport};
 pub use sync::{Client, RawLine, StopOnDrop, MAX_REPLY_LINES};
+pub use tcp::{TcpLink, REFUSED_PREFIX};
 pub use transport::Transport;
 pub use typed::{MotionStatus, Version, Wheels};

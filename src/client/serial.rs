@@ -110,6 +110,9 @@ pub struct SerialTransport {
     port: Option<TTYPort>,
     /// How long [`Transport::reconnect`] keeps trying to reopen the port.
     pub reconnect_for: Duration,
+    /// A reconnect already spent `reconnect_for` in vain: later ones try once, so the whole
+    /// client gives up after `reconnect_for`, not once per command that follows.
+    gave_up: bool,
 }
 
 impl SerialTransport {
@@ -122,6 +125,7 @@ impl SerialTransport {
             baud,
             port: Some(port),
             reconnect_for: Duration::from_secs(10),
+            gave_up: false,
         })
     }
 
@@ -165,15 +169,22 @@ impl Transport for SerialTransport {
 
     fn reconnect(&mut self) -> io::Result<()> {
         self.port = None;
-        let end = Instant::now() + self.reconnect_for;
+        let end = Instant::now()
+            + if self.gave_up {
+                Duration::ZERO
+            } else {
+                self.reconnect_for
+            };
         loop {
             match open_port(&self.path, self.baud) {
                 Ok(port) => {
                     self.port = Some(port);
+                    self.gave_up = false;
                     return Ok(());
                 }
                 Err(e) if Instant::now() >= end => {
-                    return Err(io::Error::new(io::ErrorKind::NotConnected, e.to_string()))
+                    self.gave_up = true;
+                    return Err(io::Error::new(io::ErrorKind::NotConnected, e.to_string()));
                 }
                 Err(_) => std::thread::sleep(Duration::from_millis(200)),
             }

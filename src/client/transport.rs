@@ -71,7 +71,7 @@ impl<T: Transport + ?Sized> Transport for Box<T> {
 
 /// Smallest timeout handed to an OS read: a zero timeout would mean "block" or "return at once"
 /// depending on the backend.
-const MIN_WAIT: Duration = Duration::from_millis(1);
+pub(crate) const MIN_WAIT: Duration = Duration::from_millis(1);
 
 /// Maps the outcome of one read: `TimedOut`/`WouldBlock` become `Ok(0)`, a zero-byte read (EOF)
 /// becomes `UnexpectedEof`, an interrupted read is "nothing yet".

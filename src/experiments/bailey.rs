@@ -68,7 +68,8 @@ pub struct Scenario {
     pub params: Params,
 }
 
-fn parse_ini(path: &Path, text: &str) -> Result<HashMap<String, f64>, ExperimentError> {
+/// `KEY = VALUE` lines: each value with its 1-based line number.
+fn parse_ini(path: &Path, text: &str) -> Result<HashMap<String, (f64, usize)>, ExperimentError> {
     let mut map = HashMap::new();
     for (i, line) in text.lines().enumerate() {
         let t = line.split('#').next().unwrap_or("").trim();
@@ -87,10 +88,19 @@ fn parse_ini(path: &Path, text: &str) -> Result<HashMap<String, f64>, Experiment
             line: i + 1,
             message: format!("value of {} is not a number: {e}", k.trim()),
         })?;
-        map.insert(k.trim().to_string(), v);
+        if map.insert(k.trim().to_string(), (v, i + 1)).is_some() {
+            return Err(ExperimentError::Parse {
+                path: path.into(),
+                line: i + 1,
+                message: format!("{} is given twice", k.trim()),
+            });
+        }
     }
     Ok(map)
 }
+
+/// Largest landmark or waypoint coordinate (and `MAX_RANGE`, `AT_WAYPOINT`), m.
+pub const MAX_COORDINATE_M: f64 = 1e6;
 
 /// Landmarks and waypoints.
 type MapFile = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
@@ -125,8 +135,12 @@ fn parse_map(path: &Path, text: &str) -> Result<MapFile, ExperimentError> {
         }
         let x: Option<Vec<f64>> = f.iter().map(|s| s.parse().ok()).collect();
         let x = x
-            .filter(|x| x.len() == 2)
-            .ok_or_else(|| bad(format!("want two numbers: {t:?}")))?;
+            .filter(|x| x.len() == 2 && x.iter().all(|v| v.abs() <= MAX_COORDINATE_M))
+            .ok_or_else(|| {
+                bad(format!(
+                    "want two finite numbers within ±{MAX_COORDINATE_M} m: {t:?}"
+                ))
+            })?;
         let p = Vector2::new(x[0], x[1]);
         if *is_lm {
             lm.push(p)
@@ -143,40 +157,54 @@ impl Scenario {
     pub fn load(dir: &Path) -> Result<Self, ExperimentError> {
         let ini_path = dir.join("config.ini");
         let ini = parse_ini(&ini_path, &read_text(&ini_path)?)?;
-        let get = |k: &str| {
-            ini.get(k).copied().ok_or_else(|| ExperimentError::Parse {
+        // Each key within its range (inclusive), else an error naming the key, value and line.
+        let get = |k: &str, min: f64, max: f64| {
+            let (v, line) = ini.get(k).copied().ok_or_else(|| ExperimentError::Parse {
                 path: ini_path.clone(),
                 line: 0,
                 message: format!("missing key {k}"),
-            })
+            })?;
+            if (min..=max).contains(&v) {
+                Ok(v)
+            } else {
+                Err(ExperimentError::Parse {
+                    path: ini_path.clone(),
+                    line,
+                    message: format!("{k} = {v} is not in {min}..={max}"),
+                })
+            }
         };
+        let count = |k: &str, max: f64| {
+            let v = get(k, 1.0, max)?;
+            if v.fract() == 0.0 {
+                Ok(v as usize)
+            } else {
+                Err(ExperimentError::Parse {
+                    path: ini_path.clone(),
+                    line: ini.get(k).map_or(0, |e| e.1),
+                    message: format!("{k} = {v} is not a whole number"),
+                })
+            }
+        };
+        let pi = std::f64::consts::PI;
         let params = Params {
-            v: get("V")?,
-            max_g: get("MAXG")?,
-            rate_g: get("RATEG")?,
-            wheel_base: get("WHEELBASE")?,
-            dt_controls: get("DT_CONTROLS")?,
-            sigma_v: get("sigmaV")?,
-            sigma_g: get("sigmaG")?,
-            max_range: get("MAX_RANGE")?,
-            dt_observe: get("DT_OBSERVE")?,
-            sigma_r: get("sigmaR")?,
-            sigma_b: get("sigmaB")?,
-            at_waypoint: get("AT_WAYPOINT")?,
-            loops: get("NUMBER_LOOPS")?.clamp(1.0, 100.0) as usize,
-            particles: get("NPARTICLES")?.clamp(1.0, 1e6) as usize,
-            n_effective: get("NEFFECTIVE")?,
-            heading_known: get("SWITCH_HEADING_KNOWN")? != 0.0,
+            v: get("V", 1e-3, 100.0)?,
+            max_g: get("MAXG", 1e-3, pi / 2.0)?,
+            rate_g: get("RATEG", 1e-3, 100.0)?,
+            wheel_base: get("WHEELBASE", 1e-3, 100.0)?,
+            dt_controls: get("DT_CONTROLS", 1e-3, 10.0)?,
+            sigma_v: get("sigmaV", 0.0, 100.0)?,
+            sigma_g: get("sigmaG", 0.0, pi)?,
+            max_range: get("MAX_RANGE", 1e-3, MAX_COORDINATE_M)?,
+            dt_observe: get("DT_OBSERVE", 1e-3, 100.0)?,
+            sigma_r: get("sigmaR", 1e-6, 100.0)?,
+            sigma_b: get("sigmaB", 1e-6, pi)?,
+            at_waypoint: get("AT_WAYPOINT", 1e-3, MAX_COORDINATE_M)?,
+            loops: count("NUMBER_LOOPS", 100.0)?,
+            particles: count("NPARTICLES", 100_000.0)?,
+            n_effective: get("NEFFECTIVE", 0.0, 100_000.0)?,
+            heading_known: get("SWITCH_HEADING_KNOWN", 0.0, 1.0)? != 0.0,
         };
-        if !(params.dt_controls > 0.0
-            && params.dt_observe > 0.0
-            && params.v > 0.0
-            && params.wheel_base > 0.0)
-        {
-            return Err(ExperimentError::Invalid(
-                "config.ini: V, WHEELBASE, DT_CONTROLS, DT_OBSERVE must be > 0".into(),
-            ));
-        }
         let map_path = dir.join("example_webmap.txt");
         let (landmarks, waypoints) = parse_map(&map_path, &read_text(&map_path)?)?;
         if waypoints.is_empty() {

@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::fastslam::{
     Algorithm, Association, Config, FastSlamError, Landmark, Pose, ResampleMode,
 };
+use crate::input::{self, InputError};
 use crate::plot::{Color, Figure};
 
 pub mod bailey;
@@ -21,14 +22,9 @@ pub mod victoria_park;
 /// Errors of the scenario runners.
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
-    /// A data file could not be read.
-    #[error("cannot read {path} (pass --data DIR pointing at the data set)")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    /// A data file could not be read, or is larger than [`MAX_DATA_FILE_BYTES`].
+    #[error("{0} (pass --data DIR pointing at the data set)")]
+    Read(#[from] InputError),
     /// A data file is malformed.
     #[error("{path}:{line}: {message}")]
     Parse {
@@ -194,35 +190,69 @@ pub fn association_name(a: Association) -> &'static str {
     }
 }
 
-/// Reads a whole file with a typed error.
+/// Largest data-set file read, bytes (Victoria Park's largest file is 2.3 MB).
+pub const MAX_DATA_FILE_BYTES: u64 = 64 << 20;
+
+/// Reads a data-set file of at most [`MAX_DATA_FILE_BYTES`].
 pub fn read_text(path: &Path) -> Result<String, ExperimentError> {
-    std::fs::read_to_string(path).map_err(|source| ExperimentError::Read {
-        path: path.to_path_buf(),
-        source,
-    })
+    Ok(input::read_text(
+        path,
+        MAX_DATA_FILE_BYTES,
+        "data-set files",
+    )?)
 }
 
-/// Parses whitespace-separated numeric rows with at least `cols` columns (blank and `#` lines
-/// skipped).
-pub fn parse_rows(path: &Path, text: &str, cols: usize) -> Result<Vec<Vec<f64>>, ExperimentError> {
+/// Most data rows read from one data-set file (Victoria Park's largest has 61,945).
+pub const MAX_DATA_ROWS: usize = 1_000_000;
+
+/// One column of a data file: its name and its range (inclusive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Column {
+    /// The column's name, for errors.
+    pub name: &'static str,
+    /// Smallest value accepted.
+    pub min: f64,
+    /// Largest value accepted.
+    pub max: f64,
+}
+
+/// Parses whitespace-separated numeric rows with exactly one value per column, each within its
+/// column's range (blank and `#` lines skipped), at most [`MAX_DATA_ROWS`] rows.
+pub fn parse_rows(
+    path: &Path,
+    text: &str,
+    columns: &[Column],
+) -> Result<Vec<Vec<f64>>, ExperimentError> {
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let vals: Result<Vec<f64>, _> = t.split_whitespace().map(str::parse::<f64>).collect();
-        let vals = vals.map_err(|e| ExperimentError::Parse {
+        let bad = |message: String| ExperimentError::Parse {
             path: path.to_path_buf(),
             line: i + 1,
-            message: format!("not a number ({e}): {t:?}"),
-        })?;
-        if vals.len() < cols || vals.iter().any(|v| !v.is_finite()) {
-            return Err(ExperimentError::Parse {
-                path: path.to_path_buf(),
-                line: i + 1,
-                message: format!("want {cols} finite numbers, got {t:?}"),
-            });
+            message,
+        };
+        if rows.len() == MAX_DATA_ROWS {
+            return Err(bad(format!("more than {MAX_DATA_ROWS} rows")));
+        }
+        let vals: Result<Vec<f64>, _> = t.split_whitespace().map(str::parse::<f64>).collect();
+        let vals = vals.map_err(|e| bad(format!("not a number ({e}): {t:?}")))?;
+        if vals.len() != columns.len() {
+            return Err(bad(format!(
+                "want {} numbers, got {}: {t:?}",
+                columns.len(),
+                vals.len()
+            )));
+        }
+        for (v, c) in vals.iter().zip(columns) {
+            if !(c.min..=c.max).contains(v) {
+                return Err(bad(format!(
+                    "{} = {v} is not in {}..={}",
+                    c.name, c.min, c.max
+                )));
+            }
         }
         rows.push(vals);
     }

@@ -14,13 +14,21 @@ use serde::Serialize;
 
 use super::metrics::{fit_rigid, fit_rigid_with_offset, Rigid2};
 use super::{
-    algorithm_name, association_name, parse_rows, pt, read_text, ExperimentError, FilterOptions,
+    algorithm_name, association_name, parse_rows, pt, read_text, Column, ExperimentError,
+    FilterOptions,
 };
 use crate::fastslam::{
     merge_by_time, p0_from_gate, Ackermann, Event, FastSlam, Observation, PerceptualRange, Pose,
     RangeBearing, SteerControl, SteerNoise, ZeroOrderHold,
 };
 use crate::plot::{Color, Figure};
+
+/// Latest time stamp accepted in the data files, s (the recording lasts about 26 minutes).
+pub const MAX_TIME_S: f64 = 1e6;
+/// Fastest vehicle speed accepted in `inputs.dat`, m/s.
+pub const MAX_SPEED_M_S: f64 = 50.0;
+/// Largest range or GPS coordinate accepted, m.
+pub const MAX_RANGE_M: f64 = 1e5;
 
 /// The recorded data.
 #[derive(Debug, Clone)]
@@ -36,15 +44,40 @@ pub struct Data {
 impl Data {
     /// Reads `inputs.dat`, `measurements.dat` and `gps.dat` from `dir`.
     pub fn load(dir: &Path) -> Result<Self, ExperimentError> {
-        let read = |name: &str, cols: usize| -> Result<Vec<[f64; 3]>, ExperimentError> {
+        let read = |name: &str, cols: &[Column]| -> Result<Vec<[f64; 3]>, ExperimentError> {
             let p = dir.join(name);
             let rows = parse_rows(&p, &read_text(&p)?, cols)?;
             Ok(rows.into_iter().map(|r| [r[0], r[1], r[2]]).collect())
         };
+        let col = |name, min, max| Column { name, min, max };
+        let time = col("time s", 0.0, MAX_TIME_S);
+        let pi = std::f64::consts::PI;
         let data = Self {
-            inputs: read("inputs.dat", 3)?,
-            detections: read("measurements.dat", 4)?,
-            gps: read("gps.dat", 3)?,
+            inputs: read(
+                "inputs.dat",
+                &[
+                    time,
+                    col("speed m/s", -MAX_SPEED_M_S, MAX_SPEED_M_S),
+                    col("steering rad", -pi, pi),
+                ],
+            )?,
+            detections: read(
+                "measurements.dat",
+                &[
+                    time,
+                    col("range m", 0.0, MAX_RANGE_M),
+                    col("bearing rad", 0.0, pi),
+                    col("diameter m", 0.0, MAX_RANGE_M),
+                ],
+            )?,
+            gps: read(
+                "gps.dat",
+                &[
+                    time,
+                    col("x m", -MAX_RANGE_M, MAX_RANGE_M),
+                    col("y m", -MAX_RANGE_M, MAX_RANGE_M),
+                ],
+            )?,
         };
         if data.inputs.is_empty() {
             return Err(ExperimentError::Invalid(format!(

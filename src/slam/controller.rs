@@ -7,7 +7,9 @@
 //! on target, N is read after every poll, the readings are averaged and converted by the sensor
 //! model, and a FastSLAM step runs with the wheel travel the **encoders** measured (so a slipping
 //! or blocked robot is handled), not the plan's. Each poll is bounded by the client's timeouts,
-//! each move by [`ControllerConfig::step_timeout`] and [`ControllerConfig::max_polls`].
+//! each move by time: [`super::timing::move_time_bound`] (from the move's length and the J profile, with a
+//! margin) unless [`ControllerConfig::step_timeout`] fixes it; K and N are polled at a steady
+//! rate, at most one poll every [`ControllerConfig::poll_interval`], whatever the link speed.
 //!
 //! Whatever happens (the plan completes, the interrupt flag is raised, an error), the robot is
 //! sent D,0,0 and the run so far is returned, so the caller can save the map.
@@ -23,6 +25,7 @@ use thiserror::Error;
 use crate::client::{Client, ClientError, Transport};
 
 use super::link::{read_encoders, transient, MAX_POLL_FAILURES};
+use super::timing::{move_time_bound, DEFAULT_POLL_INTERVAL};
 use crate::fastslam::{
     Algorithm, Association, Config, DiffDrive, FastSlam, Observation, PerceptualRange, Pose,
     RangeBearing, ResampleMode, WheelTravel,
@@ -47,10 +50,12 @@ pub struct ControllerConfig {
     pub seed: u64,
     /// The position-mode profile (the report: J,40,96,40,96).
     pub profile: WheelProfile,
-    /// Longest a single move may take, wall clock.
-    pub step_timeout: Duration,
-    /// Most K/N polls per move.
-    pub max_polls: usize,
+    /// Longest a single move may take, wall clock (`None`: [`move_time_bound`] of each move).
+    pub step_timeout: Option<Duration>,
+    /// Shortest time between two K/N polls (the IR readings refresh every 20 ms, so faster
+    /// polls only repeat them). `ZERO` polls back to back: for the emulator's link clock, where
+    /// time passes only with the exchanges.
+    pub poll_interval: Duration,
     /// The robot's units (pulse size, wheel base).
     pub units: RobotUnits,
     /// Wheel-travel noise proportional to the travel (std per mm).
@@ -87,8 +92,8 @@ impl Default for ControllerConfig {
                 max_speed: 40,
                 acceleration: 96,
             },
-            step_timeout: Duration::from_secs(30),
-            max_polls: 2000,
+            step_timeout: None,
+            poll_interval: DEFAULT_POLL_INTERVAL,
             units: RobotUnits::KHEPERA_II,
             noise_per_mm: 0.03,
             noise_floor_mm: 0.05,
@@ -115,7 +120,7 @@ pub enum ControllerError {
         source: ClientError,
     },
     /// A move did not finish in time.
-    #[error("step {step}: the move did not reach its target within {timeout:?} and {polls} polls (blocked robot?)")]
+    #[error("step {step}: the move did not reach its target within {timeout:.1?} ({polls} polls; blocked robot?)")]
     StepTimeout {
         /// The step.
         step: usize,
@@ -410,12 +415,20 @@ fn drive<T: Transport>(
             .move_to(target.0 as i32, target.1 as i32)
             .map_err(at(n))?;
         let started = Instant::now();
+        let bound = cfg
+            .step_timeout
+            .unwrap_or_else(|| move_time_bound(dl, dr, cfg.profile));
         let mut readings = Vec::new();
-        let mut polls = 0;
+        let mut polls: u32 = 0;
         let mut failures = 0;
         loop {
             if interrupt.load(Ordering::SeqCst) {
                 return Err(ControllerError::Interrupted(n));
+            }
+            // Steady polling: poll k starts no earlier than k poll intervals after the move.
+            let slot = started + cfg.poll_interval * polls;
+            if let Some(wait) = slot.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
             }
             // A garbled or missing K or N reply (after the client's own retries) costs one poll,
             // not the run; only a run of them, or a dead link, ends it.
@@ -445,11 +458,11 @@ fn drive<T: Transport>(
             if status.is_some_and(|s| s.on_target()) {
                 break;
             }
-            if polls >= cfg.max_polls || started.elapsed() > cfg.step_timeout {
+            if started.elapsed() > bound {
                 return Err(ControllerError::StepTimeout {
                     step: n,
-                    timeout: cfg.step_timeout,
-                    polls,
+                    timeout: bound,
+                    polls: polls as usize,
                 });
             }
         }

@@ -18,4 +18,5 @@ pub mod plots;
 pub mod score;
 pub mod sensor;
 pub mod session;
+pub mod timing;
 pub mod world;

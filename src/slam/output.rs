@@ -291,16 +291,10 @@ pub fn save_particles(path: &Path, rows: &[ParticleRow]) -> std::io::Result<()> 
 /// Largest run file read, bytes.
 pub const MAX_RUN_FILE_BYTES: u64 = 256 << 20;
 
-/// Reads a text file of at most [`MAX_RUN_FILE_BYTES`].
+/// Reads a run or truth file of at most [`MAX_RUN_FILE_BYTES`].
 pub fn read_bounded(path: &Path) -> Result<String, String> {
-    let meta = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    if meta.len() > MAX_RUN_FILE_BYTES {
-        return Err(format!(
-            "{}: larger than {MAX_RUN_FILE_BYTES} bytes",
-            path.display()
-        ));
-    }
-    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+    crate::input::read_text(path, MAX_RUN_FILE_BYTES, "run and truth files")
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -19,6 +19,8 @@ use std::path::Path;
 
 use thiserror::Error;
 
+use crate::input::{read_text, InputError};
+
 /// Wheel travel per wheel for a 90° turn in place, mm (the report's value).
 pub const QUARTER_TURN_MM: f64 = 41.65;
 
@@ -87,20 +89,9 @@ pub struct Plan {
 /// Why a plan could not be loaded.
 #[derive(Debug, Error)]
 pub enum PlanError {
-    /// The file could not be read.
-    #[error("cannot read plan file {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The file is larger than [`MAX_PLAN_BYTES`].
-    #[error("plan file {path} is larger than {MAX_PLAN_BYTES} bytes")]
-    TooLarge {
-        /// The file.
-        path: String,
-    },
+    /// The file could not be read, or is larger than [`MAX_PLAN_BYTES`].
+    #[error(transparent)]
+    Input(#[from] InputError),
     /// A line is not a valid instruction.
     #[error("{source_name}:{line}: {message} (in {text:?}); expected 'straight MM [COUNT]', 'turn left|right [DEGREES [STEPS]]' or 'wheels LEFT_MM RIGHT_MM [COUNT]'")]
     Line {
@@ -183,17 +174,8 @@ impl Plan {
 
     /// Reads a plan file.
     pub fn from_file(path: &Path) -> Result<Plan, PlanError> {
-        let shown = path.display().to_string();
-        let io = |source| PlanError::Io {
-            path: shown.clone(),
-            source,
-        };
-        let meta = std::fs::metadata(path).map_err(io)?;
-        if meta.len() > MAX_PLAN_BYTES {
-            return Err(PlanError::TooLarge { path: shown });
-        }
-        let text = std::fs::read_to_string(path).map_err(io)?;
-        Plan::parse(&shown, &text)
+        let text = read_text(path, MAX_PLAN_BYTES, "plan files")?;
+        Plan::parse(&path.display().to_string(), &text)
     }
 
     /// Parses plan text; `name` names the source in errors.

@@ -11,6 +11,8 @@ use std::path::Path;
 use serde::Deserialize;
 use thiserror::Error;
 
+use crate::input::{read_text, InputError};
+
 /// Largest world file read, bytes.
 pub const MAX_WORLD_BYTES: u64 = 40 << 20;
 
@@ -228,17 +230,14 @@ impl World {
             name: spec.to_string(),
             message,
         };
-        let path = Path::new(spec);
-        let meta = std::fs::metadata(path).map_err(|e| {
-            fail(format!(
-                "not a built-in world (empty, fig11, fig15) and not a readable file: {e}"
-            ))
+        let text = read_text(Path::new(spec), MAX_WORLD_BYTES, "world files").map_err(|e| {
+            fail(match e {
+                InputError::Io { source, .. } => format!(
+                    "not a built-in world (empty, fig11, fig15) and not a readable file: {source}"
+                ),
+                other => other.to_string(),
+            })
         })?;
-        if meta.len() > MAX_WORLD_BYTES {
-            return Err(fail(format!("larger than {MAX_WORLD_BYTES} bytes")));
-        }
-        let text =
-            std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read as text: {e}")))?;
         if text.trim_start().starts_with('{') {
             World::from_export_json(&text).map_err(fail)
         } else {

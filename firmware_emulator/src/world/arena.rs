@@ -26,8 +26,7 @@ pub fn load(path: &Path) -> Result<World> {
         path: path.to_path_buf(),
         problem,
     };
-    super::check_file_size(path, MAX_ARENA_BYTES, "ARENA files", fail)?;
-    let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let bytes = super::read_world_file(path, MAX_ARENA_BYTES, "ARENA files", fail)?;
     let text = String::from_utf8(bytes)
         .map_err(|_| fail("not a text ARENA matrix (and not a PNG, TIFF or PGM image)".into()))?;
     let name = path
@@ -40,7 +39,7 @@ pub fn load(path: &Path) -> Result<World> {
     })
 }
 
-/// Parses ARENA text into a world named `name`.
+/// Parses ARENA text into a world named `name`; the robot's start must be on the floor.
 pub fn parse_arena(name: &str, text: &str) -> Result<World> {
     let mut codes: Vec<i32> = Vec::new();
     let mut width = 0usize;
@@ -124,7 +123,10 @@ pub(crate) fn from_codes(name: &str, width: usize, height: usize, codes: &[i32])
         height as f64 / 2.0,
         std::f64::consts::FRAC_PI_2,
     ));
-    Ok(World::from_cells(name, width, height, &cells, lights, objects, first)?.with_starts(starts))
+    let world =
+        World::from_cells(name, width, height, &cells, lights, objects, first)?.with_starts(starts);
+    super::check_start_free(&world)?;
+    Ok(world)
 }
 
 struct Group {

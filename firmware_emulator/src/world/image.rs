@@ -26,12 +26,16 @@ pub fn load(path: &Path) -> Result<World> {
         path: path.to_path_buf(),
         problem,
     };
-    super::check_file_size(path, MAX_IMAGE_BYTES, "image worlds", fail)?;
-    let reader = ::image::ImageReader::open(path)
-        .map_err(|e| fail(format!("cannot read: {e}")))?
-        .with_guessed_format()
-        .map_err(|e| fail(format!("cannot read: {e}")))?;
-    let (w, h) = reader
+    let bytes = super::read_world_file(path, MAX_IMAGE_BYTES, "image worlds", fail)?;
+    let reader = || {
+        let mut r = ::image::ImageReader::new(std::io::Cursor::new(&bytes));
+        if let Ok(format) = ::image::ImageFormat::from_path(path) {
+            r.set_format(format);
+        }
+        r.with_guessed_format()
+            .map_err(|e| fail(format!("cannot read: {e}")))
+    };
+    let (w, h) = reader()?
         .into_dimensions()
         .map_err(|e| fail(format!("not a readable PNG, TIFF or PGM image: {e}")))?;
     if w as usize > MAX_SIDE_MM || h as usize > MAX_SIDE_MM {
@@ -39,9 +43,7 @@ pub fn load(path: &Path) -> Result<World> {
             "image is {w} × {h} pixels; the maximum arena is {MAX_SIDE_MM} × {MAX_SIDE_MM} mm (1 pixel = 1 mm)"
         )));
     }
-    let img = ::image::ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .map_err(|e| fail(format!("cannot read: {e}")))?
+    let img = reader()?
         .decode()
         .map_err(|e| fail(format!("not a readable PNG, TIFF or PGM image: {e}")))?
         .into_luma8();
@@ -53,7 +55,9 @@ pub fn load(path: &Path) -> Result<World> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "image".into());
-    World::from_cells(name, width, height, &cells, vec![], vec![], start)
+    let world = World::from_cells(name, width, height, &cells, vec![], vec![], start)?;
+    super::check_start_free(&world).map_err(|e| fail(e.to_string().replace("world: ", "")))?;
+    Ok(world)
 }
 
 /// The free cell nearest to the centre whose 35 mm disc is free (the centre if none is).

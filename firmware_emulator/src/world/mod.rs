@@ -231,23 +231,43 @@ impl World {
     }
 }
 
-/// Checks a world file's size before it is read: `fail` turns a problem into the error that names
-/// the file; `kind` says which limit applies ("ARENA files", "image worlds").
-pub(crate) fn check_file_size(
+/// Reads a world file of at most `limit` bytes: the limit is on the bytes read, so a device, a
+/// FIFO or a `/proc` file is refused after `limit + 1` bytes whatever size it records. `fail`
+/// turns a problem into the error that names the file; `kind` says which limit applies
+/// ("ARENA files", "image worlds").
+pub(crate) fn read_world_file(
     path: &Path,
     limit: u64,
     kind: &str,
     fail: impl Fn(String) -> EmuError,
-) -> Result<()> {
-    let size = std::fs::metadata(path)
-        .map_err(|e| fail(format!("cannot read: {e}")))?
-        .len();
-    if size > limit {
-        return Err(fail(format!(
-            "{size} bytes is larger than the {limit}-byte limit for {kind}"
-        )));
+) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| fail(format!("cannot read: {e}")))?;
+    if bytes.len() as u64 > limit {
+        return Err(fail(format!("more than the {limit}-byte limit for {kind}")));
     }
-    Ok(())
+    Ok(bytes)
+}
+
+/// Checks that a world read from a file starts every robot on the floor (an arena that is all
+/// wall has no place for one).
+pub(crate) fn check_start_free(world: &World) -> Result<()> {
+    match world
+        .starts()
+        .iter()
+        .find(|s| world.colour_at(s.x, s.y) != 0)
+    {
+        None => Ok(()),
+        Some(start) => Err(EmuError::World(format!(
+            "the robot's start ({:.1}, {:.1}) mm is inside a wall (the arena needs a free cell \
+             for the robot)",
+            start.x, start.y
+        ))),
+    }
 }
 
 /// Checks an arena's size against KiKS's minimum and our maximum.

@@ -29,6 +29,8 @@ use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::input::{read_text, InputError};
+
 use super::{report_covariance, AveragedReading, Measurement, FRONT_SENSORS, SENSORS};
 
 /// The value of the `format` field.
@@ -51,6 +53,9 @@ pub enum TableError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The file could not be read, or is larger than [`MAX_TABLE_BYTES`].
+    #[error(transparent)]
+    Input(#[from] InputError),
     /// The file is not valid JSON of this format.
     #[error("table file {path} is not a khepera IR table: {message}")]
     Format {
@@ -171,20 +176,9 @@ impl LookupTable {
 
     /// Reads and validates a table file.
     pub fn load(path: &Path) -> Result<LookupTable, TableError> {
-        let shown = path.display().to_string();
-        let io = |source| TableError::Io {
-            path: shown.clone(),
-            source,
-        };
-        if std::fs::metadata(path).map_err(io)?.len() > MAX_TABLE_BYTES {
-            return Err(TableError::Format {
-                path: shown,
-                message: format!("larger than {MAX_TABLE_BYTES} bytes"),
-            });
-        }
-        let text = std::fs::read_to_string(path).map_err(io)?;
+        let text = read_text(path, MAX_TABLE_BYTES, "table files")?;
         LookupTable::from_json(&text).map_err(|message| TableError::Format {
-            path: shown,
+            path: path.display().to_string(),
             message,
         })
     }
