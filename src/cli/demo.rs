@@ -165,7 +165,8 @@ impl Emulator {
             Ok(line) if !line.trim().is_empty() => emu.pty = PathBuf::from(line.trim()),
             _ => {
                 emu.stop();
-                let err = std::fs::read_to_string(dir.join("emu.stderr")).unwrap_or_default();
+                let err = khepera::input::read_text(&dir.join("emu.stderr"), 1 << 20, "logs")
+                    .unwrap_or_default();
                 bail!(
                     "khepera-emu printed no pty path within {START_TIMEOUT:?}: {}",
                     err.trim()
