@@ -27,13 +27,14 @@ use std::path::{Path, PathBuf};
 /// Why a file input could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
-    /// The file could not be opened or read.
-    #[error("cannot read {path}: {source}")]
+    /// The file could not be opened or read (the message includes the I/O error, so it is not
+    /// also a `source`: error chains print it once).
+    #[error("cannot read {path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// More than `limit` bytes were read (whatever size the file system records).
     #[error("{path} is larger than the {limit}-byte limit for {what}")]
@@ -69,9 +70,9 @@ impl InputError {
 /// Reads at most `limit` bytes of `path`; more is [`InputError::TooLarge`], found after reading
 /// `limit + 1` bytes at most. `what` names the kind of input in the error ("world files").
 pub fn read_bytes(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u8>, InputError> {
-    let io = |source| InputError::Io {
+    let io = |error| InputError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let file = File::open(path).map_err(io)?;
     // The recorded size is only a hint for the first allocation (0 for devices and pipes).

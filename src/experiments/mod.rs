@@ -22,9 +22,12 @@ pub mod victoria_park;
 /// Errors of the scenario runners.
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
-    /// A data file could not be read, or is larger than [`MAX_DATA_FILE_BYTES`].
+    /// A data file could not be opened or read.
     #[error("{0} (pass --data DIR pointing at the data set)")]
-    Read(#[from] InputError),
+    Read(InputError),
+    /// A data file is larger than [`MAX_DATA_FILE_BYTES`] or is not text.
+    #[error("{0}")]
+    Input(InputError),
     /// A data file is malformed.
     #[error("{path}:{line}: {message}")]
     Parse {
@@ -195,11 +198,10 @@ pub const MAX_DATA_FILE_BYTES: u64 = 64 << 20;
 
 /// Reads a data-set file of at most [`MAX_DATA_FILE_BYTES`].
 pub fn read_text(path: &Path) -> Result<String, ExperimentError> {
-    Ok(input::read_text(
-        path,
-        MAX_DATA_FILE_BYTES,
-        "data-set files",
-    )?)
+    input::read_text(path, MAX_DATA_FILE_BYTES, "data-set files").map_err(|e| match e {
+        InputError::Io { .. } => ExperimentError::Read(e),
+        other => ExperimentError::Input(other),
+    })
 }
 
 /// Most data rows read from one data-set file (Victoria Park's largest has 61,945).

@@ -232,8 +232,8 @@ impl World {
         };
         let text = read_text(Path::new(spec), MAX_WORLD_BYTES, "world files").map_err(|e| {
             fail(match e {
-                InputError::Io { source, .. } => format!(
-                    "not a built-in world (empty, fig11, fig15) and not a readable file: {source}"
+                InputError::Io { error, .. } => format!(
+                    "not a built-in world (empty, fig11, fig15) and not a readable file: {error}"
                 ),
                 other => other.to_string(),
             })
