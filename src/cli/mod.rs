@@ -6,10 +6,15 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 mod bridge;
 mod calibrate;
 mod common;
+#[cfg(feature = "emulator")]
+mod compare;
 mod conformance;
 mod console;
 mod dataset;
+#[cfg(feature = "emulator")]
 mod demo;
+#[cfg(feature = "emulator")]
+mod emulator;
 mod filter;
 mod monitor;
 mod ports;
@@ -59,10 +64,13 @@ pub enum Command {
     Calibrate(calibrate::Args),
     /// Score a SLAM run against the emulator's ground truth.
     Score(score::Args),
-    /// The demo: khepera-emu on the report's arena, the SLAM controller on it, scores and plots.
+    /// The demo: an emulated robot on the report's arena, the SLAM controller on it, scores and
+    /// plots.
+    #[cfg(feature = "emulator")]
     Demo(demo::Args),
     /// The report's comparisons: worlds × sensor models × resampling, scored, as a table.
-    SlamCompare(demo::CompareArgs),
+    #[cfg(feature = "emulator")]
+    SlamCompare(compare::Args),
 }
 
 /// `-1` is a value, not an unknown flag, in every subcommand (clap's default would say
@@ -110,7 +118,9 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Slam(args) => slam::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Score(args) => score::run(args),
+        #[cfg(feature = "emulator")]
         Command::Demo(args) => demo::run(args),
-        Command::SlamCompare(args) => demo::compare(args),
+        #[cfg(feature = "emulator")]
+        Command::SlamCompare(args) => compare::run(args),
     }
 }

@@ -8,5 +8,5 @@ mod signals;
 pub mod tcp;
 
 pub use pty::{Pty, SymLink};
-pub use serve::{serve, ServeOptions};
+pub use serve::{serve, serve_while, ServeOptions};
 pub use signals::{install_stop_handlers, request_stop, stop_requested};

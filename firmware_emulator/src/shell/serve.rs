@@ -52,17 +52,29 @@ fn drain(session: &mut Session, decoder: &mut LineDecoder) -> Result<Vec<Outgoin
 /// Serves `session` on `pty` (and TCP clients of `listener`) until SIGINT, SIGTERM or SIGHUP.
 /// The power-on banner is written to the pty first.
 pub fn serve(
+    session: Session,
+    pty: &Pty,
+    listener: Option<&TcpListener>,
+    options: ServeOptions,
+) -> Result<()> {
+    serve_while(session, pty, listener, options, || !stop_requested())
+}
+
+/// [`serve`] while `running()` is true (checked every poll period, 100 ms) instead of until a
+/// signal: for a program that runs the emulator on a thread of its own and stops it itself.
+pub fn serve_while(
     mut session: Session,
     pty: &Pty,
     listener: Option<&TcpListener>,
     options: ServeOptions,
+    running: impl Fn() -> bool,
 ) -> Result<()> {
     let banner = session.power_on();
     let _ = pty.write(&banner, WRITE_TIMEOUT);
     let mut decoder = LineDecoder::default();
     let mut clients: Vec<Client> = Vec::new();
     let mut buf = vec![0u8; READ_CHUNK];
-    while !stop_requested() {
+    while running() {
         pty.clear_exclusive();
         let (pty_ready, listen_ready, client_ready) = {
             let mut fds = vec![PollFd::new(pty.master_fd(), PollFlags::POLLIN)];

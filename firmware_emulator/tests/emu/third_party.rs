@@ -1,6 +1,6 @@
 //! Real third-party clients open the link: a pyserial script and picocom. CI installs both
-//! (`pip install pyserial`, `apt-get install -y picocom`); locally a missing one is skipped with
-//! a message saying what to install.
+//! (`pip install pyserial`, `apt-get install -y picocom`) and runs with `CI=true`, where a missing
+//! one fails the test; locally it is skipped with a message saying what to install.
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -14,6 +14,20 @@ fn available(program: &str, args: &[&str]) -> bool {
         .stderr(Stdio::null())
         .status()
         .is_ok_and(|s| s.success())
+}
+
+/// True when the tool was found. A missing one fails the test under `CI=true` (CI must install
+/// it, so its absence is a broken setup, not a pass); elsewhere the test is skipped, saying so.
+fn found_or_skip(found: bool, what: &str, install: &str) -> bool {
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    assert!(
+        found || !ci,
+        "{what} not found and CI=true: install it ({install})"
+    );
+    if !found {
+        eprintln!("SKIPPED: {what} not found ({install}); under CI=true this fails");
+    }
+    found
 }
 
 const PYSERIAL_SCRIPT: &str = r#"
@@ -40,8 +54,8 @@ print("ok")
 
 #[test]
 fn pyserial_opens_the_link_and_gets_correct_replies() {
-    if !available("python3", &["-c", "import serial"]) {
-        eprintln!("SKIPPED: python3 with pyserial not found (pip install pyserial)");
+    let found = available("python3", &["-c", "import serial"]);
+    if !found_or_skip(found, "python3 with pyserial", "pip install pyserial") {
         return;
     }
     let emu = Emu::link_clock("empty");
@@ -60,8 +74,8 @@ fn pyserial_opens_the_link_and_gets_correct_replies() {
 
 #[test]
 fn picocom_opens_the_link_and_gets_correct_replies() {
-    if !available("picocom", &["--help"]) && !available("sh", &["-c", "command -v picocom"]) {
-        eprintln!("SKIPPED: picocom not found (apt-get install -y picocom)");
+    let found = available("picocom", &["--help"]) || available("sh", &["-c", "command -v picocom"]);
+    if !found_or_skip(found, "picocom", "apt-get install -y picocom") {
         return;
     }
     let emu = Emu::link_clock("empty");
