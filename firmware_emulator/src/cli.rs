@@ -113,6 +113,11 @@ pub enum ClockArg {
     Link,
 }
 
+/// Slowest `--time-scale` accepted.
+pub const MIN_TIME_SCALE: f64 = 1e-3;
+/// Fastest `--time-scale` accepted (a 10 ms control tick every 10 µs of real time).
+pub const MAX_TIME_SCALE: f64 = 1e3;
+
 /// Options of the robot server.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -129,7 +134,7 @@ pub struct RunArgs {
     /// How simulated time advances.
     #[arg(long, value_enum, default_value_t = ClockArg::Wall)]
     pub clock: ClockArg,
-    /// Simulated seconds per real second with --clock wall.
+    /// Simulated seconds per real second with --clock wall (0.001..=1000).
     #[arg(long, value_name = "X", default_value_t = 1.0)]
     pub time_scale: f64,
     /// Line speed: link time in --clock link and reply pacing.
@@ -328,9 +333,9 @@ fn scale(args: &ScaleArgs) -> Result<(), Failure> {
 
 fn serve(args: RunArgs) -> Result<(), Failure> {
     let world = World::load(&args.world)?;
-    if !(args.time_scale > 0.0 && args.time_scale.is_finite()) {
+    if !(MIN_TIME_SCALE..=MAX_TIME_SCALE).contains(&args.time_scale) {
         return Err(usage(format!(
-            "--time-scale {}: must be a positive number",
+            "--time-scale {}: must be in {MIN_TIME_SCALE}..={MAX_TIME_SCALE}",
             args.time_scale
         )));
     }

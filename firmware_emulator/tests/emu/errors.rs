@@ -18,6 +18,12 @@ fn bad_world_files_exit_2_naming_the_file_and_the_problem() {
             .as_bytes(),
     );
     let tiny = write("tiny.txt", b"0 0\n0 0\n");
+    let all_wall = write(
+        "all_wall.txt",
+        format!("{}\n", vec!["1"; 100].join(" "))
+            .repeat(100)
+            .as_bytes(),
+    );
     let not_png = write("broken.png", b"\x89PNG\r\n\x1a\nthis is no image");
     // A valid PGM header for a 5000 × 5000 image: too large an arena.
     let huge = write("huge.pgm", b"P5\n5000 5000\n255\n");
@@ -30,6 +36,7 @@ fn bad_world_files_exit_2_naming_the_file_and_the_problem() {
         (&ragged, "row has 2 values"),
         (&codes, "code 9"),
         (&tiny, "below the minimum"),
+        (&all_wall, "inside a wall"),
         (&not_png, "not a readable"),
         (&huge, "maximum arena"),
         (&missing, "no such file"),
@@ -53,6 +60,8 @@ fn bad_flags_exit_2() {
         &["--faults", "drop=2"],
         &["--clock", "sundial"],
         &["--time-scale", "0"],
+        &["--time-scale", "1e12"],
+        &["--faults", "corrupt=0.1,corrupt=0.2"],
         &["--odometry-error", "0.1"],
         &["--odometry-noise", "0.7"],
         &["--tcp", "not an address"],
