@@ -48,7 +48,7 @@ pub fn options(
 }
 
 /// Checks that each named standard deviation is a positive number.
-fn positive(values: &[(&str, f64)]) -> anyhow::Result<()> {
+pub fn positive(values: &[(&str, f64)]) -> anyhow::Result<()> {
     for (name, v) in values {
         if !(*v > 0.0 && v.is_finite()) {
             anyhow::bail!("--{name} {v} must be a positive number");
@@ -93,6 +93,8 @@ pub enum Dataset {
     Bailey(BaileyArgs),
     /// The PythonRobotics FastSLAM example scenario (no data files).
     PythonRobotics(PythonRoboticsArgs),
+    /// Any landmark data set given as CSV files (odometry, sightings, optional truth).
+    Csv(super::dataset_csv::CsvArgs),
 }
 
 /// `khepera dataset victoria-park`.
@@ -184,6 +186,10 @@ pub struct PythonRoboticsArgs {
     /// The filter's yaw-rate noise density, rad/s·√s (the example's 20°/s per 0.1 s step).
     #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_OMEGA)]
     pub sigma_omega: f64,
+    /// Write the simulated scenario as `dataset csv` files (controls.csv, observations.csv,
+    /// truth.csv, landmarks.csv) into DIR, then run as usual.
+    #[arg(long, value_name = "DIR")]
+    pub export: Option<PathBuf>,
     /// Filter options.
     #[command(flatten)]
     pub filter: FilterArgs,
@@ -225,6 +231,7 @@ fn print_sim(r: &SimReport, json: bool, out: &Path, extra: &str) -> anyhow::Resu
 /// Runs `khepera dataset ...`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.which {
+        Dataset::Csv(a) => super::dataset_csv::run(a),
         Dataset::PythonRobotics(a) => {
             let opts = options(
                 &a.filter,
@@ -232,6 +239,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 1.0 / 1.5,
                 a.filter.association.association(),
             )?;
+            if let Some(dir) = &a.export {
+                python_robotics::export(dir, opts.seed)?;
+            }
             positive(&[
                 ("sigma-range", a.sigma_range),
                 ("sigma-bearing", a.sigma_bearing),

@@ -11,6 +11,7 @@ mod compare;
 mod conformance;
 mod console;
 mod dataset;
+mod dataset_csv;
 #[cfg(feature = "emulator")]
 mod demo;
 #[cfg(feature = "emulator")]

@@ -14,6 +14,8 @@ use crate::input::{self, InputError};
 use crate::plot::{Color, Figure};
 
 pub mod bailey;
+pub mod csv_files;
+pub mod landmark_csv;
 pub mod metrics;
 pub mod python_robotics;
 pub mod synthetic;
@@ -28,6 +30,17 @@ pub enum ExperimentError {
     /// A data file is larger than [`MAX_DATA_FILE_BYTES`] or is not text.
     #[error("{0}")]
     Input(InputError),
+    /// An output file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A CSV data file is malformed or unreadable.
+    #[error(transparent)]
+    Csv(#[from] csv_files::CsvError),
     /// A data file is malformed.
     #[error("{path}:{line}: {message}")]
     Parse {

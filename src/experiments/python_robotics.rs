@@ -110,6 +110,59 @@ pub fn motion() -> Unicycle {
     Unicycle::new(FILTER_SIGMA_V, FILTER_SIGMA_OMEGA)
 }
 
+/// The seed of the filter's random stream for a run with `seed` (the simulation draws from `seed`
+/// itself); `dataset csv` uses the same, so a scenario exported with [`export`] gives the same
+/// figures there.
+pub fn filter_seed(seed: u64) -> u64 {
+    seed ^ 0x5bd1_e995
+}
+
+/// Writes the scenario simulated with `seed` as `khepera dataset csv` files into `dir`:
+/// `controls.csv` (each step's noisy odometry from its start time, and a last row marking the
+/// end), `observations.csv` (with ids, at the end of their step), `truth.csv` (the pose after
+/// each step) and `landmarks.csv`.
+pub fn export(dir: &std::path::Path, seed: u64) -> Result<(), ExperimentError> {
+    use std::fmt::Write as _;
+    let steps = simulate(seed);
+    let (mut controls, mut obs, mut truth) = (
+        String::from("t,v,omega\n"),
+        String::from("t,range,bearing,id\n"),
+        String::from("t,x,y,theta\n"),
+    );
+    for (k, s) in steps.iter().enumerate() {
+        let (t0, t1) = (k as f64 * DT, (k + 1) as f64 * DT);
+        writeln!(controls, "{t0:?},{:?},{:?}", s.control.v, s.control.omega).ok();
+        for o in &s.observations {
+            writeln!(obs, "{t1:?},{:?},{:?},{}", o.z.x, o.z.y, o.id.unwrap_or(0)).ok();
+        }
+        writeln!(
+            truth,
+            "{t1:?},{:?},{:?},{:?}",
+            s.truth.x, s.truth.y, s.truth.theta
+        )
+        .ok();
+    }
+    writeln!(controls, "{:?},0.0,0.0", steps.len() as f64 * DT).ok();
+    let mut landmarks = String::from("id,x,y\n");
+    for (id, (x, y)) in LANDMARKS.iter().enumerate() {
+        writeln!(landmarks, "{id},{x:?},{y:?}").ok();
+    }
+    let write = |name: &str, text: &str| {
+        std::fs::write(dir.join(name), text).map_err(|source| ExperimentError::Write {
+            path: dir.join(name),
+            source,
+        })
+    };
+    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Write {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    write("controls.csv", &controls)?;
+    write("observations.csv", &obs)?;
+    write("truth.csv", &truth)?;
+    write("landmarks.csv", &landmarks)
+}
+
 /// The filter's sensor: std 3.0 m and 10°.
 pub fn sensor() -> RangeBearing {
     RangeBearing::from_std(FILTER_SIGMA_RANGE, FILTER_SIGMA_BEARING)
@@ -130,7 +183,7 @@ pub fn run_with(
     let steps = simulate(opts.seed);
     let p0 = crate::fastslam::p0_from_gate(&sensor.r, 16.0);
     let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
-    let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x5bd1_e995);
+    let mut rng = StdRng::seed_from_u64(filter_seed(opts.seed));
     let mut filter_time = Duration::ZERO;
     let mut est = Vec::with_capacity(steps.len());
     let mut nees = Vec::new();
