@@ -187,7 +187,7 @@ pub struct PythonRoboticsArgs {
     #[arg(long, default_value_t = python_robotics::FILTER_SIGMA_OMEGA)]
     pub sigma_omega: f64,
     /// Write the simulated scenario as `dataset csv` files (controls.csv, observations.csv,
-    /// truth.csv, landmarks.csv) into DIR, then run as usual.
+    /// truth.csv, landmarks.csv) into DIR, then run as usual [default: no export].
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
     /// Filter options.

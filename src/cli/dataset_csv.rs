@@ -25,10 +25,11 @@ pub struct CsvArgs {
     #[arg(long)]
     pub observations: PathBuf,
     /// Ground truth: CSV with header `t,x,y,theta` (s, m, m, rad); scored at each of its times
-    /// inside the controls' span, and the start pose where it covers the first control time.
+    /// inside the controls' span, and the start pose where it covers the first control time
+    /// [default: none: no pose figures].
     #[arg(long)]
     pub truth: Option<PathBuf>,
-    /// True landmarks: CSV with header `id,x,y` (m).
+    /// True landmarks: CSV with header `id,x,y` (m) [default: none: no landmark figures].
     #[arg(long)]
     pub landmarks: Option<PathBuf>,
     /// Start pose `x,y,theta` (m, m, rad) when the truth does not cover the first control time.
