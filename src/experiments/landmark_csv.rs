@@ -13,12 +13,11 @@ use super::csv_files::{
     read_controls, read_landmarks, read_observations, read_truth, ControlRow, LandmarkRow, TruthRow,
 };
 use super::metrics::nees2;
-use super::{pt, ExperimentError, FilterOptions};
+use super::{ExperimentError, FilterOptions};
 use crate::fastslam::{
     merge_by_time, p0_from_gate, pose_error, Association, Event, FastSlam, Landmark, MotionModel,
     Observation, Pose, RangeBearing, Unicycle, VelocityControl, ZeroOrderHold,
 };
-use crate::plot::{Color, Figure};
 
 /// The files of a data set.
 #[derive(Debug, Clone, PartialEq)]
@@ -367,41 +366,19 @@ pub fn write_outputs(trace: &CsvTrace, dir: &Path) -> Result<(), ExperimentError
 }
 
 fn plot(trace: &CsvTrace, file: &Path) -> Result<(), ExperimentError> {
-    let xy = |p: &mut dyn Iterator<Item = Pose>| p.map(|q| (q.x, q.y)).collect::<Vec<_>>();
-    let truth = xy(&mut trace.truth.iter().map(|r| Pose::new(r.x, r.y, r.theta)));
-    let mut fig =
-        Figure::new("dataset csv: truth (black), dead reckoning (orange), FastSLAM mean (blue)")
-            .path("truth", &truth, Color::BLACK)
-            .path(
-                "dead reckoning",
-                &xy(&mut trace.dead_reckoning.iter().copied()),
-                Color::ORANGE,
-            )
-            .path(
-                "FastSLAM mean",
-                &xy(&mut trace.trajectory.iter().map(|(_, p)| *p)),
-                Color::BLUE,
-            )
-            .points(
-                "true landmarks",
-                &trace.true_landmarks.iter().map(pt).collect::<Vec<_>>(),
-                Color::BLACK,
-                4,
-            )
-            .points(
-                "estimated landmarks",
-                &trace
-                    .map
-                    .iter()
-                    .map(|(_, l)| pt(&l.mean))
-                    .collect::<Vec<_>>(),
-                Color::RED,
-                3,
-            );
-    for (_, l) in &trace.map {
-        fig = fig.ellipse(pt(&l.mean), &l.cov, 2.0, Color::RED);
-    }
-    fig.save_svg(file)?;
+    let truth: Vec<Pose> = trace
+        .truth
+        .iter()
+        .map(|r| Pose::new(r.x, r.y, r.theta))
+        .collect();
+    let estimate: Vec<Pose> = trace.trajectory.iter().map(|(_, p)| *p).collect();
+    super::paths_figure(
+        "dataset csv",
+        [&truth, &trace.dead_reckoning, &estimate],
+        &trace.true_landmarks,
+        &trace.map,
+    )
+    .save_svg(file)?;
     Ok(())
 }
 

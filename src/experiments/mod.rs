@@ -151,29 +151,11 @@ pub struct SimTrace {
 /// Writes `paths.svg` for a simulated run: truth, dead reckoning, estimate, true and estimated
 /// landmarks with 2σ ellipses.
 pub fn plot_sim(trace: &SimTrace, dir: &Path) -> Result<(), ExperimentError> {
-    let xy = |p: &[Pose]| p.iter().map(|q| (q.x, q.y)).collect::<Vec<_>>();
-    let mut fig = Figure::new(&format!(
-        "{}: truth (black), dead reckoning (orange), FastSLAM mean (blue)",
-        trace.report.scenario
-    ))
-    .path("truth", &xy(&trace.truth), Color::BLACK)
-    .path("dead reckoning", &xy(&trace.dead_reckoning), Color::ORANGE)
-    .path("FastSLAM mean", &xy(&trace.estimate), Color::BLUE)
-    .points(
-        "true landmarks",
-        &trace.true_landmarks.iter().map(pt).collect::<Vec<_>>(),
-        Color::BLACK,
-        4,
-    )
-    .points(
-        "estimated landmarks",
-        &trace
-            .map
-            .iter()
-            .map(|(_, l)| pt(&l.mean))
-            .collect::<Vec<_>>(),
-        Color::RED,
-        3,
+    let mut fig = paths_figure(
+        &trace.report.scenario,
+        [&trace.truth, &trace.dead_reckoning, &trace.estimate],
+        &trace.true_landmarks,
+        &trace.map,
     );
     if !trace.waypoints.is_empty() {
         fig = fig.points(
@@ -183,11 +165,41 @@ pub fn plot_sim(trace: &SimTrace, dir: &Path) -> Result<(), ExperimentError> {
             3,
         );
     }
-    for (_, l) in &trace.map {
-        fig = fig.ellipse(pt(&l.mean), &l.cov, 2.0, Color::RED);
-    }
     fig.save_svg(dir.join("paths.svg"))?;
     Ok(())
+}
+
+/// The paths figure of a run: truth, dead reckoning and estimate (`paths` in that order), true
+/// and estimated landmarks with 2σ ellipses.
+pub fn paths_figure(
+    name: &str,
+    paths: [&[Pose]; 3],
+    true_landmarks: &[Vector2<f64>],
+    map: &[(usize, Landmark)],
+) -> Figure {
+    let xy = |p: &[Pose]| p.iter().map(|q| (q.x, q.y)).collect::<Vec<_>>();
+    let mut fig = Figure::new(&format!(
+        "{name}: truth (black), dead reckoning (orange), FastSLAM mean (blue)"
+    ))
+    .path("truth", &xy(paths[0]), Color::BLACK)
+    .path("dead reckoning", &xy(paths[1]), Color::ORANGE)
+    .path("FastSLAM mean", &xy(paths[2]), Color::BLUE)
+    .points(
+        "true landmarks",
+        &true_landmarks.iter().map(pt).collect::<Vec<_>>(),
+        Color::BLACK,
+        4,
+    )
+    .points(
+        "estimated landmarks",
+        &map.iter().map(|(_, l)| pt(&l.mean)).collect::<Vec<_>>(),
+        Color::RED,
+        3,
+    );
+    for (_, l) in map {
+        fig = fig.ellipse(pt(&l.mean), &l.cov, 2.0, Color::RED);
+    }
+    fig
 }
 
 /// `"fastslam1"` / `"fastslam2"`.

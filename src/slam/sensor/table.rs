@@ -53,7 +53,7 @@ pub enum TableError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// The file could not be read, or is larger than [`MAX_TABLE_BYTES`].
+    /// The file could not be read, or is larger than `MAX_TABLE_BYTES`.
     #[error(transparent)]
     Input(#[from] InputError),
     /// The file is not valid JSON of this format.
