@@ -57,6 +57,7 @@ fn user_facing_errors_say_what_is_wrong() {
             &["send", "--port", "/dev/null", "--baud", "1234", "B"],
             "not a Khepera serial-protocol rate",
         ),
+        (&["send", "--port", "/dev/null", "B"], "is not a terminal"),
         (
             &["bridge", "--port", "/dev/null", "--listen", "0.0.0.0:4000"],
             "not a loopback address",

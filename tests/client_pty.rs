@@ -111,6 +111,7 @@ fn open_errors_say_what_to_do() {
     let cases: &[(&str, u32, &str)] = &[
         ("/dev/khepera-no-such-port", 9600, "no such serial port"),
         ("/dev/null", 12345, "not a Khepera serial-protocol rate"),
+        ("/dev/null", 9600, "/dev/null is not a terminal"),
     ];
     for (path, baud, want) in cases {
         let err = open_serial(path, *baud, ClientConfig::default()).unwrap_err();

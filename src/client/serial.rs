@@ -52,6 +52,15 @@ pub enum OpenError {
         /// The path.
         path: String,
     },
+    /// The path is not a terminal device (a regular file, `/dev/null`, a directory).
+    #[error(
+        "{path} is not a terminal: give a serial port (/dev/ttyUSB0), the emulator's pty or its \
+         --link path, `tcp:HOST:PORT` or `replay:LOGFILE`"
+    )]
+    NotATerminal {
+        /// The path.
+        path: String,
+    },
     /// Anything else.
     #[error("{path}: cannot open the serial port: {message}")]
     Other {
@@ -81,6 +90,10 @@ pub(crate) fn classify_open_error(path: &str, err: serialport::Error) -> OpenErr
             OpenError::Busy { path }
         }
         _ if message.contains("No such file") => OpenError::NotFound { path },
+        // ENOTTY: the terminal ioctls failed on something that is not a terminal.
+        _ if message.contains("Not a typewriter") || message.contains("Inappropriate ioctl") => {
+            OpenError::NotATerminal { path }
+        }
         _ => OpenError::Other { path, message },
     }
 }

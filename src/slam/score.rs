@@ -274,15 +274,90 @@ pub fn dead_reckoning(trajectory: &[TrajectoryRow], units: &RobotUnits) -> Vec<(
 pub fn score_run(truth_path: &Path, world: &World, run_dir: &Path) -> Result<Score, String> {
     let truth = parse_truth(&read_bounded(truth_path)?)
         .map_err(|e| format!("{}: {e}", truth_path.display()))?;
+    check_world(&truth, world).map_err(|e| {
+        format!(
+            "{} does not belong to world {}: {e} (pass the --world the emulator ran, or the \
+             .obstacles.json written beside the truth file)",
+            truth_path.display(),
+            world.name
+        )
+    })?;
     let trajectory = load_trajectory(&run_dir.join("trajectory.csv"))?;
     let map = MapFile::load(&run_dir.join("map.json"))?;
     Ok(score(&trajectory, &map, &truth, world))
+}
+
+/// How far the truth's first pose may lie from the world's start pose, mm.
+const START_TOLERANCE_MM: f64 = 2.0;
+
+/// Checks that `truth` was recorded in `world`: every true position inside the arena and, when
+/// the world knows its start pose, the first one on it.
+pub fn check_world(truth: &[TruthRow], world: &World) -> Result<(), String> {
+    if let Some(r) = truth
+        .iter()
+        .find(|r| !(0.0..=world.width_mm).contains(&r.x) || !(0.0..=world.height_mm).contains(&r.y))
+    {
+        return Err(format!(
+            "the robot is at ({:.1}, {:.1}) mm, outside its {} × {} mm arena",
+            r.x, r.y, world.width_mm, world.height_mm
+        ));
+    }
+    if let (Some((x, y, _)), Some(first)) = (world.start, truth.first()) {
+        let d = (first.x - x).hypot(first.y - y);
+        if d > START_TOLERANCE_MM {
+            return Err(format!(
+                "it starts at ({:.1}, {:.1}) mm, {d:.1} mm from the world's start ({x:.1}, {y:.1})",
+                first.x, first.y
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::output::{MapLandmark, PoseOut, MAP_FORMAT};
     use super::*;
+
+    #[test]
+    fn a_truth_from_another_world_is_refused() {
+        let fig11 = World::load("fig11").unwrap();
+        let fig15 = World::load("fig15").unwrap();
+        let at_start = |w: &World| {
+            let (x, y, heading) = w.start.unwrap();
+            vec![TruthRow {
+                x,
+                y,
+                heading,
+                enc_left: 0,
+                enc_right: 0,
+            }]
+        };
+        // (truth recorded on, checked against, fragment of the error or None)
+        let cases = [
+            (&fig11, &fig11, None),
+            (&fig15, &fig15, None),
+            (&fig15, &fig11, Some("outside its 500 × 500 mm arena")),
+            (&fig11, &fig15, Some("from the world's start")),
+        ];
+        for (recorded, checked, fragment) in cases {
+            let result = check_world(&at_start(recorded), checked);
+            match fragment {
+                None => assert!(
+                    result.is_ok(),
+                    "{} on {}: {result:?}",
+                    recorded.name,
+                    checked.name
+                ),
+                Some(f) => assert!(
+                    result.as_ref().is_err_and(|e| e.contains(f)),
+                    "{} on {}: {result:?}",
+                    recorded.name,
+                    checked.name
+                ),
+            }
+        }
+    }
 
     fn traj(rows: &[(i64, i64, f64, f64, f64)]) -> Vec<TrajectoryRow> {
         rows.iter()
