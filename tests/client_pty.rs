@@ -8,7 +8,7 @@ use std::thread;
 use std::time::Duration;
 
 use khepera::client::{open_serial, ClientConfig, ErrorKind, OpenError};
-use khepera::protocol::{Command, Response};
+use khepera::protocol::{Command, FirmwareVersion, Response};
 use serialport::{SerialPort, TTYPort};
 
 /// `TTYPort::pair` is not safe to call from parallel tests.
@@ -58,8 +58,8 @@ fn responder(
 fn firmware(line: &str, count: usize) -> Vec<u8> {
     let reply = match Command::parse(line) {
         Ok(Command::ReadVersion) => Response::Version {
-            bios: "6.01".into(),
-            protocol: "6.00".into(),
+            bios: FirmwareVersion::new(6, 1),
+            protocol: FirmwareVersion::new(6, 0),
         },
         Ok(Command::ReadPosition) if count == 1 => return b"h,1\xfe2,\r\n".to_vec(),
         Ok(Command::ReadPosition) => Response::Position {

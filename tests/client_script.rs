@@ -354,6 +354,7 @@ fn out_of_range_reply_fields_are_errors() {
         ("I,6", Command::ReadAnalog { channel: 6 }, "i,5000"),
         ("B", Command::ReadVersion, "b,5.01"),
         ("B", Command::ReadVersion, "b,5 01,5.00"),
+        ("B", Command::ReadVersion, "b,0.1.0,0.1.0"),
         ("E", Command::ReadSpeed, "e,1,x"),
         ("D,0,0", Command::SetSpeed { left: 0, right: 0 }, "d,1"),
         (

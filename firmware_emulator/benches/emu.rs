@@ -44,11 +44,19 @@ fn pty(c: &mut Criterion) {
         clock: ClockMode::Link,
         ..SessionConfig::default()
     };
-    let session = Session::new(fw, &config);
-    let pty = Pty::open().unwrap();
+    let mut session = Session::new(fw, &config);
+    let pty = Pty::open(config.baud).unwrap();
     let path = pty.path().to_path_buf();
     let server = std::thread::spawn(move || {
-        shell::serve(session, &pty, None, ServeOptions { pacing: false })
+        shell::serve_session(
+            &mut session,
+            pty,
+            None,
+            ServeOptions {
+                pacing: false,
+                ..ServeOptions::default()
+            },
+        )
     });
     let mut client = PtyClient::open(&path).unwrap();
     client.sync().unwrap();

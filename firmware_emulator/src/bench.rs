@@ -151,11 +151,19 @@ pub fn pty_round_trips(world: World, commands: &[&str], count: usize) -> Result<
         clock: ClockMode::Link,
         ..SessionConfig::default()
     };
-    let session = Session::new(fw, &config);
-    let pty = Pty::open()?;
+    let mut session = Session::new(fw, &config);
+    let pty = Pty::open(config.baud)?;
     let path = pty.path().to_path_buf();
     let server = std::thread::spawn(move || {
-        shell::serve(session, &pty, None, ServeOptions { pacing: false })
+        shell::serve_session(
+            &mut session,
+            pty,
+            None,
+            ServeOptions {
+                pacing: false,
+                ..ServeOptions::default()
+            },
+        )
     });
     let result = (|| {
         let mut client = PtyClient::open(&path)?;

@@ -8,9 +8,11 @@ use khepera_emulator::clock::ClockMode;
 use khepera_emulator::faults::FaultSpec;
 use khepera_emulator::firmware::{Firmware, FirmwareConfig};
 use khepera_emulator::session::{Session, SessionConfig};
+use khepera_emulator::shell::tcp::TcpPolicy;
 use khepera_emulator::shell::{self, Pty, ServeOptions, SymLink};
 use khepera_emulator::truth::TruthWriter;
 use khepera_emulator::{EmuError, World};
+use khepera_protocol::FirmwareVersion;
 
 /// A Khepera II robot emulated on a pseudo-terminal, in a KiKS obstacle-matrix world.
 #[derive(Debug, Parser)]
@@ -124,9 +126,13 @@ pub struct RunArgs {
     /// Built-in world (empty, fig11, fig15) or a file: ARENA text matrix, PNG, TIFF or PGM.
     #[arg(long, value_name = "NAME|FILE", default_value = "empty")]
     pub world: String,
-    /// Publish a symlink to the pty slave here (replaced atomically, removed on exit).
+    /// Publish a symlink to the pty slave here (replaced atomically, removed on exit). A link
+    /// another live emulator serves is refused; one whose target is gone is taken over.
     #[arg(long, value_name = "PATH")]
     pub link: Option<PathBuf>,
+    /// Take --link over even when another live emulator serves it.
+    #[arg(long)]
+    pub force: bool,
     /// Seed of all randomness (sensor noise, wheel slip, faults) [default: chosen at random and
     /// printed on stderr].
     #[arg(long, value_name = "N")]
@@ -140,18 +146,38 @@ pub struct RunArgs {
     /// Line speed: link time in --clock link and reply pacing.
     #[arg(long, value_name = "N", default_value_t = 9600)]
     pub baud: u32,
-    /// Reply at once instead of at the baud rate.
+    /// Reply at once instead of streaming replies at the baud rate.
     #[arg(long)]
     pub no_pacing: bool,
+    /// Ignore the speed the host set on its port (by default a host at another speed than
+    /// --baud reads garbled bytes, as from a real robot).
+    #[arg(long)]
+    pub no_baud_check: bool,
+    /// The BIOS version B reports and the banner shows (d.dd).
+    #[arg(long, value_name = "D.DD", default_value = "6.01")]
+    pub bios: FirmwareVersion,
+    /// The protocol version B reports (d.dd).
+    #[arg(long, value_name = "D.DD", default_value = "6.00")]
+    pub protocol_version: FirmwareVersion,
     /// Write the true pose at every command to FILE (CSV) and the obstacles beside it.
     #[arg(long, value_name = "FILE")]
     pub truth: Option<PathBuf>,
     /// Faults on the line, e.g. corrupt=0.01,garble=0.001,drop=0.005,delay=0.01,stall=200,restart=0.0001
     #[arg(long, value_name = "SPEC")]
     pub faults: Option<String>,
-    /// Also serve the firmware over TCP at ADDR (a bare port means 127.0.0.1:PORT).
+    /// Also serve the firmware over TCP at ADDR (a bare port means 127.0.0.1:PORT; loopback
+    /// only unless --allow-remote).
     #[arg(long, value_name = "ADDR")]
     pub tcp: Option<String>,
+    /// Let --tcp listen on an address beyond loopback (anyone who reaches it drives the robot).
+    #[arg(long)]
+    pub allow_remote: bool,
+    /// Most TCP clients at once; the next one reads `refused: <reason>` and is closed.
+    #[arg(long, value_name = "N", default_value_t = shell::tcp::DEFAULT_MAX_CLIENTS)]
+    pub max_clients: usize,
+    /// Disconnect a TCP client that sends nothing for this long (0: never).
+    #[arg(long, value_name = "SECONDS", default_value_t = shell::tcp::DEFAULT_IDLE_TIMEOUT_S)]
+    pub idle_timeout: u64,
     /// The robot model.
     #[arg(long, value_enum, default_value_t = RobotArg::Khepera2)]
     pub robot: RobotArg,
@@ -351,6 +377,8 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
     });
     let faults = args.faults.as_deref().map(FaultSpec::parse).transpose()?;
     let mut config = args.robot.config();
+    config.bios = args.bios;
+    config.protocol = args.protocol_version;
     if let Some(text) = &args.odometry_error {
         config.robot.gain_error = parse_pair(text)?;
     }
@@ -393,16 +421,19 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
     let addr = args
         .tcp
         .as_deref()
-        .map(shell::tcp::parse_addr)
+        .map(|a| shell::tcp::parse_addr(a, args.allow_remote))
         .transpose()
         .map_err(|e| usage(e.to_string()))?;
+    if args.max_clients == 0 {
+        return Err(usage("--max-clients 0: must be at least 1".into()));
+    }
     let listener = addr.map(shell::tcp::listen).transpose()?;
     shell::install_stop_handlers()?;
-    let pty = Pty::open()?;
+    let pty = Pty::open(args.baud)?;
     let link = args
         .link
         .as_deref()
-        .map(|p| SymLink::publish(p, pty.path()))
+        .map(|p| SymLink::publish(p, pty.path(), args.force))
         .transpose()?;
     {
         let mut out = std::io::stdout().lock();
@@ -419,8 +450,15 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
     }
     let options = ServeOptions {
         pacing: !args.no_pacing,
+        baud_check: !args.no_baud_check,
+        seed: seed ^ 0x5851_f42d_4c95_7f2d,
+        tcp: TcpPolicy {
+            max_clients: args.max_clients,
+            idle_timeout: (args.idle_timeout > 0)
+                .then(|| std::time::Duration::from_secs(args.idle_timeout)),
+        },
     };
-    let result = shell::serve(session, &pty, listener.as_ref(), options);
+    let result = shell::serve_session(&mut session, pty, listener, options);
     drop(link);
     result.map_err(Failure::from)
 }

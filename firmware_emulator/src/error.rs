@@ -26,6 +26,25 @@ pub enum EmuError {
         /// What is wrong with it.
         problem: String,
     },
+    /// `--link` names a link that another live process (another `khepera-emu`) serves.
+    #[error(
+        "link {link} points to {target}, which is live (another khepera-emu serves it); stop that \
+         one, choose another --link, or pass --force to take the link over"
+    )]
+    LinkInUse {
+        /// The link.
+        link: PathBuf,
+        /// Where it points.
+        target: PathBuf,
+    },
+    /// `--link` names something that is not a symbolic link.
+    #[error("link {0} exists and is not a symbolic link; remove it or pass --force")]
+    NotALink(PathBuf),
+    /// A TCP address beyond loopback without `--allow-remote`.
+    #[error(
+        "--tcp {0}: not a loopback address; pass --allow-remote to serve the robot to other hosts"
+    )]
+    RemoteAddress(String),
     /// An I/O operation failed.
     #[error("{context}: {source}")]
     Io {

@@ -9,7 +9,7 @@ use crate::clock::{Clock, ClockMode};
 use crate::error::Result;
 use crate::faults::{FaultInjector, FaultSpec};
 use crate::firmware::Firmware;
-use crate::time::{link_time, SimTime, MS};
+use crate::time::{SimTime, MS};
 use crate::truth::TruthWriter;
 
 /// Default firmware processing time per command (simulated; also used for pacing).
@@ -47,11 +47,12 @@ impl Default for SessionConfig {
 pub struct Outgoing {
     /// The bytes (possibly empty, possibly mangled by faults).
     pub bytes: Vec<u8>,
-    /// Time the exchange takes on a real line: command and reply characters at the baud rate
-    /// plus processing (what pacing waits).
-    pub wire: Duration,
+    /// The firmware's processing time before the first character leaves (waited when pacing).
+    pub processing: Duration,
     /// Extra hold from a delay or stall fault (always waited).
     pub hold: Duration,
+    /// The line speed the reply goes out at (one character is 11 bits at this rate).
+    pub baud: u32,
 }
 
 /// The firmware plus clock, faults and truth.
@@ -129,16 +130,17 @@ impl Session {
         };
         let hold = hold_ms * MS;
         self.clock.hold(hold);
-        let wire = link_time(chars + bytes.len(), self.baud) + self.clock.processing();
         self.clock.reply(bytes.len(), self.baud);
-        if let Some(baud) = self.firmware.take_baud_request() {
-            log::info!("serial: line speed now {baud} baud");
-            self.baud = baud;
+        let baud = self.baud;
+        if let Some(new) = self.firmware.take_baud_request() {
+            log::info!("serial: line speed now {new} baud");
+            self.baud = new;
         }
         Ok(Outgoing {
             bytes,
-            wire: Duration::from_nanos(wire),
+            processing: Duration::from_nanos(self.clock.processing()),
             hold: Duration::from_nanos(hold),
+            baud,
         })
     }
 }

@@ -227,6 +227,22 @@ pub enum Tool {
     ///
     /// Wire: `list\n` → several lines of text.
     List,
+    /// `k-team` (or `k team`): multi-line information about K-Team and the firmware.
+    ///
+    /// Wire: `k-team\n` → several lines of text.
+    KTeam,
+    /// `net`: multi-line list of the extension turrets fitted, with their ids.
+    ///
+    /// Wire: `net\n` → several lines of text.
+    Net,
+    /// `memory`: multi-line memory usage.
+    ///
+    /// Wire: `memory\n` → e.g. `First free ROM address: 16'00012490, used 57%\r\n` and more.
+    Memory,
+    /// `process`: multi-line list of the running processes.
+    ///
+    /// Wire: `process\n` → e.g. `Process N. 00000000  IDLE process ...\r\n` and more.
+    Process,
     /// `serial <baud>`: switch the line to another baud rate (one of [`BAUD_RATES`]).
     ///
     /// Wire: `serial 38400\n`; the line then runs at 38400 baud.
@@ -252,7 +268,7 @@ pub enum Command {
     },
     /// `B` → `b,<bios>,<protocol>`: read the software versions.
     ///
-    /// Wire: `B\n` → `b,5.01,5.00\r\n`.
+    /// Wire: `B\n` → `b,6.01,6.00\r\n`.
     ReadVersion,
     /// `C,left,right` → `c`: absolute position targets in pulses, |target| ≤ 2^23−2.
     ///
@@ -637,6 +653,10 @@ impl Command {
                         let _ = write!(s, "help {m}");
                     }
                     Tool::List => s.push_str("list"),
+                    Tool::KTeam => s.push_str("k-team"),
+                    Tool::Net => s.push_str("net"),
+                    Tool::Memory => s.push_str("memory"),
+                    Tool::Process => s.push_str("process"),
                     Tool::Serial(b) => {
                         let _ = write!(s, "serial {b}");
                     }

@@ -40,9 +40,11 @@ mod fields;
 pub mod response;
 pub mod units;
 pub mod vectors;
+pub mod version;
 
 pub use command::{Command, CommandKind, Eol, LedAction, Profile, Tool, WheelProfile};
 pub use decoder::{LineDecoder, DEFAULT_MAX_LINE};
 pub use error::{CommandParseError, LineError, RangeError, ReplyParseError};
 pub use response::{AckKind, ControlMode, Response, WheelStatus};
 pub use units::RobotUnits;
+pub use version::{FirmwareVersion, VersionError};

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use crate::command::{Command, CommandKind, MAX_TURRET_ID};
 use crate::error::{RangeError, ReplyParseError};
 use crate::fields::parse_reply_int;
+use crate::version::FirmwareVersion;
 
 /// Largest value of a 10-bit reading (proximity, ambient, A/D).
 pub const MAX_READING: u16 = 1023;
@@ -129,14 +130,14 @@ pub enum Response {
     ///
     /// Wire: `d\r\n` (the reply to `D,10,10`).
     Ack(AckKind),
-    /// `b,<bios>,<protocol>`: the software versions.
+    /// `b,<bios>,<protocol>`: the software versions, each in the firmware's `d.dd` form.
     ///
-    /// Wire: `b,5.01,5.00\r\n`.
+    /// Wire: `b,6.01,6.00\r\n`.
     Version {
-        /// The BIOS version text (digits, letters, `.`, `-`, `_`).
-        bios: String,
-        /// The protocol version text.
-        protocol: String,
+        /// The BIOS version.
+        bios: FirmwareVersion,
+        /// The protocol version.
+        protocol: FirmwareVersion,
     },
     /// `e,left,right`: measured wheel speeds in pulses per 10 ms, each within
     /// ±[`MAX_MEASURED_SPEED`].
@@ -206,14 +207,6 @@ fn printable(text: &str) -> bool {
     text.bytes().all(|b| (0x20..=0x7e).contains(&b))
 }
 
-fn version_text(text: &str) -> bool {
-    !text.is_empty()
-        && text.len() <= 32
-        && text
-            .bytes()
-            .all(|b| b.is_ascii_alphanumeric() || b"._-".contains(&b))
-}
-
 fn text_error(field: &'static str, len: usize) -> RangeError {
     RangeError {
         command: "reply",
@@ -246,21 +239,6 @@ impl Response {
             }
         };
         match self {
-            Response::Version { bios, protocol } => {
-                if !version_text(bios) {
-                    return Err(text_error(
-                        "bios version (1..32 of [A-Za-z0-9._-])",
-                        bios.len(),
-                    ));
-                }
-                if !version_text(protocol) {
-                    return Err(text_error(
-                        "protocol version (1..32 of [A-Za-z0-9._-])",
-                        protocol.len(),
-                    ));
-                }
-                Ok(())
-            }
             Response::Analog(v) => reading("analog value", *v),
             Response::Speed { left, right } => [*left, *right].iter().try_for_each(|v| {
                 if v.abs() <= MAX_MEASURED_SPEED {
@@ -527,14 +505,13 @@ fn parse_version(body: Option<&str>) -> Result<Response, ReplyParseError> {
             got: fields.len(),
         });
     }
-    for (name, text) in [("bios", fields[0]), ("protocol", fields[1])] {
-        if !version_text(text) {
-            return Err(bad_field('b', name, text, "not a version"));
-        }
-    }
+    let version = |name: &'static str, text: &str| {
+        text.parse::<FirmwareVersion>()
+            .map_err(|_| bad_field('b', name, text, "not a version of the form d.dd"))
+    };
     Ok(Response::Version {
-        bios: fields[0].to_string(),
-        protocol: fields[1].to_string(),
+        bios: version("bios", fields[0])?,
+        protocol: version("protocol", fields[1])?,
     })
 }
 

@@ -2,6 +2,7 @@
 //! and the line decoder's resynchronisation and chunking invariance.
 
 use khepera_protocol::command::{BAUD_RATES, MAX_POSITION_TARGET, MAX_PWM, MAX_SPEED};
+use khepera_protocol::FirmwareVersion;
 use khepera_protocol::{
     AckKind, Command, ControlMode, Eol, LedAction, LineDecoder, LineError, Profile, Response, Tool,
     WheelProfile, DEFAULT_MAX_LINE,
@@ -20,6 +21,10 @@ fn tool() -> impl Strategy<Value = Tool> {
     prop_oneof![
         Just(Tool::Restart),
         Just(Tool::List),
+        Just(Tool::KTeam),
+        Just(Tool::Net),
+        Just(Tool::Memory),
+        Just(Tool::Process),
         Just(Tool::Help(None)),
         "[A-Za-z0-9_-]{1,32}".prop_map(|m| Tool::Help(Some(m))),
         select(BAUD_RATES.to_vec()).prop_map(Tool::Serial),
@@ -83,12 +88,13 @@ fn wheel_status() -> impl Strategy<Value = khepera_protocol::WheelStatus> {
 
 /// Every valid reply.
 fn response() -> impl Strategy<Value = Response> {
-    let version = "[A-Za-z0-9._-]{1,32}";
+    let version = (0..=99u8, 0..=99u8).prop_map(|(major, minor)| FirmwareVersion { major, minor });
     let speed = -254..=254i32;
     let readings = prop::array::uniform8(0..=1023u16);
     prop_oneof![
         select(AckKind::ALL.to_vec()).prop_map(Response::Ack),
-        (version, version).prop_map(|(bios, protocol)| Response::Version { bios, protocol }),
+        (version.clone(), version)
+            .prop_map(|(bios, protocol)| Response::Version { bios, protocol }),
         (speed.clone(), speed).prop_map(|(left, right)| Response::Speed { left, right }),
         (any::<i32>(), any::<i32>()).prop_map(|(left, right)| Response::Position { left, right }),
         (0..=1023u16).prop_map(Response::Analog),

@@ -71,18 +71,21 @@ impl Emulator {
             fault_seed: seed ^ 0x9e37_79b9_7f4a_7c15,
             ..SessionConfig::default()
         };
-        let session =
+        let mut session =
             Session::new(Firmware::new(world, config, seed), &session_config).with_truth(truth);
-        let pty = Pty::open()?;
+        let pty = Pty::open(session_config.baud)?;
         let path = pty.path().to_path_buf();
         let running = Arc::new(AtomicBool::new(true));
         let flag = running.clone();
         let thread = std::thread::Builder::new()
             .name("khepera-emulator".into())
             .spawn(move || {
-                shell::serve_while(session, &pty, None, ServeOptions { pacing: false }, || {
-                    flag.load(Ordering::SeqCst)
-                })
+                let options = ServeOptions {
+                    pacing: false,
+                    ..ServeOptions::default()
+                };
+                let links = vec![shell::Link { pty, tcp: None }];
+                shell::serve_while(&mut session, links, options, || flag.load(Ordering::SeqCst))
             })
             .context("starting the emulator's thread")?;
         Ok(Emulator {

@@ -1,7 +1,7 @@
 //! The typed API: one method per protocol command, shared by the blocking and the async client
 //! through a macro (the bodies differ only by `.await`).
 
-use khepera_protocol::{Command, Response, WheelStatus};
+use khepera_protocol::{Command, FirmwareVersion, Response, WheelStatus};
 
 use super::error::ClientError;
 
@@ -17,10 +17,10 @@ pub struct Wheels {
 /// The reply to `B`.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Version {
-    /// The BIOS version, e.g. `5.01`.
-    pub bios: String,
-    /// The protocol version, e.g. `5.00`.
-    pub protocol: String,
+    /// The BIOS version, e.g. `6.01`.
+    pub bios: FirmwareVersion,
+    /// The protocol version, e.g. `6.00`.
+    pub protocol: FirmwareVersion,
 }
 
 /// The reply to `K`: both wheels' motion-controller status.

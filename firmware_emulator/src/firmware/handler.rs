@@ -60,8 +60,8 @@ impl Firmware {
                 Self::ack(AckKind::SpeedPid)
             }
             Command::ReadVersion => encode(Response::Version {
-                bios: text::BIOS_VERSION.into(),
-                protocol: text::PROTOCOL_VERSION.into(),
+                bios: self.config.bios,
+                protocol: self.config.protocol,
             }),
             Command::SetPositionTarget { left, right } => {
                 let targets = [left, right].map(|t| t.clamp(-target_limit, target_limit));
@@ -158,6 +158,10 @@ impl Firmware {
             }
             Command::Tool(Tool::Help(module)) => text::help(module.as_deref()).into_bytes(),
             Command::Tool(Tool::List) => text::list().into_bytes(),
+            Command::Tool(Tool::KTeam) => text::k_team().into_bytes(),
+            Command::Tool(Tool::Net) => text::net().into_bytes(),
+            Command::Tool(Tool::Memory) => text::memory().into_bytes(),
+            Command::Tool(Tool::Process) => text::process().into_bytes(),
             Command::Tool(Tool::Serial(baud)) => {
                 self.baud_request = Some(baud);
                 Vec::new()
@@ -180,16 +184,7 @@ mod tests {
     fn replies_to_every_command_and_error() {
         let cases: &[(&str, &str)] = &[
             ("A,3800,800,100", "a\r\n"),
-            (
-                "B",
-                concat!(
-                    "b,",
-                    env!("CARGO_PKG_VERSION"),
-                    ",",
-                    env!("CARGO_PKG_VERSION"),
-                    "\r\n"
-                ),
-            ),
+            ("B", "b,6.01,6.00\r\n"),
             ("C,0,0", "c\r\n"),
             ("D,0,0", "d\r\n"),
             ("D,500,-500", "d\r\n"),
@@ -242,7 +237,7 @@ mod tests {
         assert_eq!(f.handle_line("H"), b"h,0,0\r\n");
         assert_eq!(f.handle_line("R,2"), b"r,0\r\n");
         let list = String::from_utf8(f.handle_line("list")).unwrap();
-        assert_eq!(list.lines().count(), 22);
+        assert_eq!(list.lines().count(), 26);
         let help = String::from_utf8(f.handle_line("help D")).unwrap();
         assert!(help.starts_with("PR03 D"), "{help}");
     }
@@ -298,5 +293,41 @@ mod tests {
         assert_eq!(&f.handle_line("K")[..6], b"k,1,2,");
         f.handle_line("C,0,0");
         assert_eq!(&f.handle_line("K")[..6], b"k,0,1,");
+    }
+
+    #[test]
+    fn position_and_speed_controllers_settle_exactly() {
+        // The C moves of the kMatlab and FASTSLAM sequences, each followed by D,0,0.
+        let cases: &[&[&str]] = &[
+            &["C,122,122"],
+            &["C,51,-51"],
+            &["C,510,-510"],
+            &["C,1000,1000"],
+            &["G,0,0", "C,510,-510"],
+            &["D,20,-20", "G,0,0", "C,510,-510"],
+        ];
+        for seq in cases {
+            let mut f = fw();
+            for c in *seq {
+                f.handle_line(c);
+                f.advance_to(f.now() + 500 * MS);
+            }
+            let target = seq.last().unwrap().trim_start_matches("C,");
+            f.advance_to(f.now() + 10_000 * MS);
+            let h = format!("h,{target}\r\n");
+            assert_eq!(String::from_utf8(f.handle_line("H")).unwrap(), h, "{seq:?}");
+            assert_eq!(f.handle_line("E"), b"e,0,0\r\n", "{seq:?}");
+            assert_eq!(f.handle_line("K"), b"k,1,1,0,1,1,0\r\n", "{seq:?}");
+            f.handle_line("D,0,0");
+            for _ in 0..3 {
+                f.advance_to(f.now() + 1_000 * MS);
+                assert_eq!(f.handle_line("E"), b"e,0,0\r\n", "{seq:?} then D,0,0");
+                assert_eq!(
+                    f.handle_line("K"),
+                    b"k,1,0,0,1,0,0\r\n",
+                    "{seq:?} then D,0,0"
+                );
+            }
+        }
     }
 }

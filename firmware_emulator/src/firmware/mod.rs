@@ -19,6 +19,7 @@ pub mod text;
 
 use std::sync::Arc;
 
+use khepera_protocol::FirmwareVersion;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 
@@ -36,12 +37,27 @@ pub const SENSOR_PERIOD: SimTime = 20 * MS;
 pub const SENSOR_SLOT: SimTime = 2_500_000;
 
 /// The firmware's configuration.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FirmwareConfig {
     /// The robot's physical parameters.
     pub robot: RobotParams,
     /// The sensor models.
     pub sensors: Sensors,
+    /// The BIOS version `B` reports and the banner shows (6.01, the manual's Khepera II).
+    pub bios: FirmwareVersion,
+    /// The protocol version `B` reports.
+    pub protocol: FirmwareVersion,
+}
+
+impl Default for FirmwareConfig {
+    fn default() -> Self {
+        FirmwareConfig {
+            robot: RobotParams::default(),
+            sensors: Sensors::default(),
+            bios: FirmwareVersion::KHEPERA_II_BIOS,
+            protocol: FirmwareVersion::KHEPERA_II_PROTOCOL,
+        }
+    }
 }
 
 impl FirmwareConfig {
@@ -138,7 +154,7 @@ impl Firmware {
 
     /// The banner's bytes (what power-on and `restart` print).
     pub fn banner(&self) -> Vec<u8> {
-        text::banner().into_bytes()
+        text::banner(self.config.bios).into_bytes()
     }
 
     /// A reset, as `restart` or a spontaneous reboot: controllers, counters, LEDs, gains and

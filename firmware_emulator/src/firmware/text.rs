@@ -1,27 +1,63 @@
-//! The firmware's texts: the power-on banner, `help` and `list` (spec 1.4 and 2.2).
+//! The firmware's texts: the power-on banner, `help`, `list` and the other multi-line tools
+//! (spec 1.4, 2.2 and 7).
 
-/// The BIOS version `B` reports: the emulator's own version (spec 7, as KiKS did).
-pub const BIOS_VERSION: &str = env!("CARGO_PKG_VERSION");
-/// The protocol version `B` reports.
-pub const PROTOCOL_VERSION: &str = env!("CARGO_PKG_VERSION");
+use khepera_protocol::FirmwareVersion;
 
 /// The banner printed at power-on and after `restart`, each line ending in CR LF. It follows the
-/// Khepera II's layout (spec 1.4) but names the emulator, so nobody mistakes it for a robot.
-pub fn banner() -> String {
+/// Khepera II's layout (spec 1.4), with the BIOS revision `B` reports, but names the emulator
+/// and its version, so nobody mistakes it for a robot.
+pub fn banner(bios: FirmwareVersion) -> String {
     let lines = [
-        "",
-        "khepera-emu: Khepera II firmware emulation (uKOS-style banner)",
-        concat!(
-            "ROM of minirobot KII emulated by khepera-emu ",
+        String::new(),
+        "khepera-emu: Khepera II firmware emulation (uKOS-style banner)".into(),
+        format!(
+            "ROM of minirobot KII emulated by khepera-emu {}, Rev. {bios}",
             env!("CARGO_PKG_VERSION")
         ),
-        "Serial Communication Protocol",
+        "Serial Communication Protocol".into(),
     ];
     lines.iter().map(|l| format!("{l}\r\n")).collect()
 }
 
+fn crlf(lines: &[&str]) -> String {
+    lines.iter().map(|l| format!("{l}\r\n")).collect()
+}
+
+/// `k-team` (and `k team`): who made the robot.
+pub fn k_team() -> String {
+    crlf(&[
+        "K-Team S.A., Ch. de Vuasset, CP 111, 1028 Preverenges, Switzerland",
+        "http://www.k-team.com, info@k-team.com",
+        "Khepera II emulated by khepera-emu (no K-Team code)",
+    ])
+}
+
+/// `net`: the turrets on the extension net. None is fitted on the emulated robot.
+pub fn net() -> String {
+    crlf(&["Turrets on the extension net:", "No turret fitted"])
+}
+
+/// `memory`: memory usage, in the layout of the kMatlab readme's sample session.
+pub fn memory() -> String {
+    crlf(&[
+        "First free ROM address:   16'00012490, used 57%",
+        "First free RAM 1 address: 16'001243F4, used 13%",
+        "First free RAM 2 address: 16'001A0000, used 0%",
+    ])
+}
+
+/// `process`: the processes the firmware runs.
+pub fn process() -> String {
+    crlf(&[
+        "Process N. 00000000  IDLE process",
+        "Process N. 00000001  Serial Communication Protocol",
+        "Process N. 00000002  Motion controller",
+        "Process N. 00000003  IR sensors",
+    ])
+}
+
 /// The protocol modules as `list` prints them (`PRxx` protocol commands, `TOxx` tools).
-pub const MODULES: [(&str, &str); 22] = [
+pub const MODULES: [(&str, &str); 26] = [
     ("PR00", "A  Configure the speed PID controller"),
     ("PR01", "B  Read software version"),
     ("PR02", "C  Set a position to be reached"),
@@ -44,6 +80,10 @@ pub const MODULES: [(&str, &str); 22] = [
     ("TO01", "list     List the modules"),
     ("TO02", "restart  Restart the system"),
     ("TO03", "serial   Change the serial line speed"),
+    ("TO04", "k-team   About K-Team"),
+    ("TO05", "net      List the turrets on the extension net"),
+    ("TO06", "memory   Memory usage"),
+    ("TO07", "process  List the processes"),
 ];
 
 /// The `list` output, CR LF terminated lines.

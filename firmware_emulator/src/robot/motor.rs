@@ -136,9 +136,13 @@ impl Wheel {
         e.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
     }
 
-    /// True when the wheel will not move again without a new command.
+    /// True when the wheel will not move again without a new command and its measured speed
+    /// reads 0. The control loop keeps running until both hold: a loop that stopped on the
+    /// tick a wheel landed would leave E reporting that tick's last increment (`e,1,-1`) and
+    /// K a speed error of ±1 for as long as the robot stays still.
     pub fn at_rest(&self) -> bool {
         self.speed == 0.0
+            && self.measured == 0.0
             && match self.drive {
                 Drive::Speed { target } => target == 0.0,
                 Drive::Position { target } => target == self.counter,

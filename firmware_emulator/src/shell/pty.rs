@@ -1,50 +1,89 @@
 //! [`Pty`]: a raw pseudo-terminal whose slave stays open in the emulator for its whole life
-//! (rust-notes.md: otherwise the master reads EIO/POLLHUP between clients), and [`SymLink`]:
-//! a stable name for it, replaced atomically and removed on drop.
+//! (rust-notes.md: otherwise the master reads EIO/POLLHUP between clients). The emulator reads
+//! the speed a client set on it, sets it back to the robot's, and discards what is queued for
+//! the client to read.
 
 use std::fs::File;
 use std::io::{ErrorKind, Read, Write};
 use std::os::fd::{AsFd, AsRawFd, BorrowedFd, OwnedFd};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
-use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
-use nix::sys::termios::{cfmakeraw, cfsetspeed, tcgetattr, tcsetattr, BaudRate, SetArg};
+use nix::sys::termios::{
+    cfgetospeed, cfmakeraw, cfsetspeed, tcflush, tcgetattr, tcsetattr, BaudRate, FlushArg, SetArg,
+};
 
+use super::watch::OpenWatch;
 use crate::error::{EmuError, Result};
 
-/// The master side (non-blocking) and a held slave.
+/// The master side (non-blocking), a held slave and the watch on who opens it.
 #[derive(Debug)]
 pub struct Pty {
     master: File,
     slave: OwnedFd,
     path: PathBuf,
+    watch: OpenWatch,
 }
 
 impl Pty {
-    /// Opens a pty, sets it raw (8 bits, no echo, no translation) at 9600 baud nominal.
-    pub fn open() -> Result<Pty> {
+    /// Opens a pty, sets it raw (8 bits, no echo, no translation) at `baud` (the robot's
+    /// speed, so that a client that never sets one matches it, as on a real port).
+    pub fn open(baud: u32) -> Result<Pty> {
         let pair = nix::pty::openpty(None, None).map_err(|e| EmuError::sys("openpty", e))?;
         let mut t = tcgetattr(&pair.slave).map_err(|e| EmuError::sys("tcgetattr", e))?;
         cfmakeraw(&mut t);
-        cfsetspeed(&mut t, BaudRate::B9600).map_err(|e| EmuError::sys("cfsetspeed", e))?;
         tcsetattr(&pair.slave, SetArg::TCSANOW, &t).map_err(|e| EmuError::sys("tcsetattr", e))?;
         let path = nix::unistd::ttyname(&pair.slave).map_err(|e| EmuError::sys("ttyname", e))?;
         let flags =
             fcntl(&pair.master, FcntlArg::F_GETFL).map_err(|e| EmuError::sys("fcntl", e))?;
         let flags = OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK;
         fcntl(&pair.master, FcntlArg::F_SETFL(flags)).map_err(|e| EmuError::sys("fcntl", e))?;
-        Ok(Pty {
+        let watch = OpenWatch::new(&path)?;
+        let pty = Pty {
             master: File::from(pair.master),
             slave: pair.slave,
             path,
-        })
+            watch,
+        };
+        pty.set_speed(baud)?;
+        Ok(pty)
+    }
+
+    /// Sets the slave's speed to `baud` (a rate termios has no code for is left alone).
+    pub fn set_speed(&self, baud: u32) -> Result<()> {
+        let Some(code) = baud_code(baud) else {
+            log::warn!("pty: {baud} baud has no termios speed; the host's speed is not set");
+            return Ok(());
+        };
+        let mut t = tcgetattr(&self.slave).map_err(|e| EmuError::sys("tcgetattr", e))?;
+        cfsetspeed(&mut t, code).map_err(|e| EmuError::sys("cfsetspeed", e))?;
+        tcsetattr(&self.slave, SetArg::TCSANOW, &t).map_err(|e| EmuError::sys("tcsetattr", e))
+    }
+
+    /// The speed the client set on its end, if it is a standard rate.
+    pub fn client_speed(&self) -> Option<u32> {
+        let t = tcgetattr(&self.slave).ok()?;
+        baud_value(cfgetospeed(&t))
+    }
+
+    /// Discards what is queued for the client to read (stale replies).
+    pub fn discard_unread(&self) {
+        let _ = tcflush(&self.slave, FlushArg::TCIFLUSH);
     }
 
     /// The slave's path (`/dev/pts/N`).
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Who has the slave open (watched from creation on, so no client is missed).
+    pub fn watch(&self) -> &OpenWatch {
+        &self.watch
+    }
+
+    /// The watch, to read its events.
+    pub fn watch_mut(&mut self) -> &mut OpenWatch {
+        &mut self.watch
     }
 
     /// The master, for polling.
@@ -70,71 +109,46 @@ impl Pty {
         }
     }
 
-    /// Writes `bytes`, waiting at most `timeout` for room; returns how many were dropped
-    /// (when no client drains the line and the pty buffer is full).
-    pub fn write(&self, bytes: &[u8], timeout: Duration) -> std::io::Result<usize> {
-        let deadline = Instant::now() + timeout;
+    /// Writes what fits without waiting; returns how many bytes were dropped because the
+    /// client's input buffer is full (a host that does not read loses bytes, as on a UART).
+    pub fn write(&self, bytes: &[u8]) -> std::io::Result<usize> {
         let mut rest = bytes;
         while !rest.is_empty() {
             match (&self.master).write(rest) {
+                Ok(0) => break,
                 Ok(n) => rest = &rest[n..],
-                Err(e)
-                    if e.kind() == ErrorKind::WouldBlock || e.kind() == ErrorKind::Interrupted =>
-                {
-                    let left = deadline.saturating_duration_since(Instant::now());
-                    if left.is_zero() {
-                        return Ok(rest.len());
-                    }
-                    let ms = left.as_millis().min(100) as u16;
-                    let mut fds = [PollFd::new(self.master.as_fd(), PollFlags::POLLOUT)];
-                    let _ = poll(&mut fds, PollTimeout::from(ms));
-                }
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(e) if e.kind() == ErrorKind::WouldBlock => break,
                 Err(e) => return Err(e),
             }
         }
-        Ok(0)
+        Ok(rest.len())
     }
 }
 
-/// A symbolic link to the pty slave, published atomically (temporary link + rename) and
-/// removed on drop if it still points to our slave.
-#[derive(Debug)]
-pub struct SymLink {
-    path: PathBuf,
-    target: PathBuf,
+/// The standard rates and their termios codes.
+const RATES: [(u32, BaudRate); 15] = [
+    (300, BaudRate::B300),
+    (600, BaudRate::B600),
+    (1200, BaudRate::B1200),
+    (2400, BaudRate::B2400),
+    (4800, BaudRate::B4800),
+    (9600, BaudRate::B9600),
+    (19_200, BaudRate::B19200),
+    (38_400, BaudRate::B38400),
+    (57_600, BaudRate::B57600),
+    (115_200, BaudRate::B115200),
+    (230_400, BaudRate::B230400),
+    (460_800, BaudRate::B460800),
+    (921_600, BaudRate::B921600),
+    (1_000_000, BaudRate::B1000000),
+    (2_000_000, BaudRate::B2000000),
+];
+
+fn baud_code(baud: u32) -> Option<BaudRate> {
+    RATES.iter().find(|(b, _)| *b == baud).map(|(_, c)| *c)
 }
 
-impl SymLink {
-    /// Publishes `path` → `target`, replacing whatever `path` was.
-    pub fn publish(path: &Path, target: &Path) -> Result<SymLink> {
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "link".into());
-        let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-        let _ = std::fs::remove_file(&tmp);
-        std::os::unix::fs::symlink(target, &tmp)
-            .map_err(|e| EmuError::io(format!("creating link {}", tmp.display()), e))?;
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            EmuError::io(format!("publishing link {}", path.display()), e)
-        })?;
-        Ok(SymLink {
-            path: path.to_path_buf(),
-            target: target.to_path_buf(),
-        })
-    }
-
-    /// The link's path.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-}
-
-impl Drop for SymLink {
-    fn drop(&mut self) {
-        if std::fs::read_link(&self.path).is_ok_and(|t| t == self.target) {
-            let _ = std::fs::remove_file(&self.path);
-        }
-    }
+fn baud_value(code: BaudRate) -> Option<u32> {
+    RATES.iter().find(|(_, c)| *c == code).map(|(b, _)| *b)
 }

@@ -1,167 +1,253 @@
-//! The serve loop: poll the pty (and TCP), hand lines to the session, write replies.
+//! The serve loop: one thread, one `ppoll` over every link's pty (and its clients' inotify
+//! events), the TCP listeners and clients, with a timeout until the next character is due.
+//! It never sleeps on one client: every host's line is a [`Channel`](super::channel::Channel)
+//! stepped when its time comes, so paced replies to the pty and to TCP clients stream at once.
 
 use std::net::TcpListener;
 use std::os::fd::AsFd;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use khepera_protocol::LineDecoder;
-use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
+use nix::poll::{ppoll, PollFd, PollFlags};
+use nix::sys::time::TimeSpec;
 
+use super::port::PtyPort;
 use super::pty::Pty;
+use super::robots::Robots;
 use super::signals::stop_requested;
-use super::tcp::{Client, MAX_CLIENTS};
+use super::tcp::{self, Client, TcpPolicy};
 use crate::error::{EmuError, Result};
-use crate::session::{Outgoing, Session};
+use crate::session::Session;
 
-/// How long a reply may wait for room in the pty buffer before it is dropped (no client).
-const WRITE_TIMEOUT: Duration = Duration::from_millis(100);
-/// Poll period: how often stop signals and exclusive locks are checked.
-const POLL_MS: u16 = 100;
+/// Longest wait between two checks of the stop signals and idle clients.
+const MAX_WAIT: Duration = Duration::from_millis(100);
 /// Read buffer size.
 const READ_CHUNK: usize = 4096;
 
 /// How the shell behaves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ServeOptions {
-    /// Wait the line time of each exchange at the baud rate before replying.
+    /// Time replies at the baud rate (streamed, a character time apart).
     pub pacing: bool,
+    /// Garble what passes when the host's port speed differs from the robot's.
+    pub baud_check: bool,
+    /// Seed of the garbling.
+    pub seed: u64,
+    /// The TCP clients' limits.
+    pub tcp: TcpPolicy,
 }
 
-fn wait(out: &Outgoing, pacing: bool) {
-    let d = if pacing {
-        out.wire + out.hold
-    } else {
-        out.hold
-    };
-    if !d.is_zero() {
-        std::thread::sleep(d);
+impl Default for ServeOptions {
+    fn default() -> Self {
+        ServeOptions {
+            pacing: true,
+            baud_check: true,
+            seed: 0,
+            tcp: TcpPolicy::default(),
+        }
     }
 }
 
-fn drain(session: &mut Session, decoder: &mut LineDecoder) -> Result<Vec<Outgoing>> {
-    let mut outs = Vec::new();
-    while let Some(line) = decoder.next_line() {
-        log::debug!("<- {line:?}");
-        let out = session.handle(line.as_deref())?;
-        log::debug!("-> {:?}", String::from_utf8_lossy(&out.bytes));
-        outs.push(out);
-    }
-    Ok(outs)
+/// One robot's ports: its pty and, optionally, a TCP listener for more hosts on its line.
+#[derive(Debug)]
+pub struct Link {
+    /// The pty.
+    pub pty: Pty,
+    /// TCP clients of the same robot.
+    pub tcp: Option<TcpListener>,
 }
 
-/// Serves `session` on `pty` (and TCP clients of `listener`) until SIGINT, SIGTERM or SIGHUP.
-/// The power-on banner is written to the pty first.
-pub fn serve(
-    session: Session,
-    pty: &Pty,
-    listener: Option<&TcpListener>,
-    options: ServeOptions,
-) -> Result<()> {
-    serve_while(session, pty, listener, options, || !stop_requested())
+/// Serves `robots` on `links` (link `i` is robot `i`) until SIGINT, SIGTERM or SIGHUP. Each
+/// robot's power-on banner goes out first (lost unless a client already has the port open).
+pub fn serve(robots: &mut dyn Robots, links: Vec<Link>, options: ServeOptions) -> Result<()> {
+    serve_while(robots, links, options, || !stop_requested())
 }
 
-/// [`serve`] while `running()` is true (checked every poll period, 100 ms) instead of until a
+/// [`serve`] while `running()` is true (checked at least every 100 ms) instead of until a
 /// signal: for a program that runs the emulator on a thread of its own and stops it itself.
 pub fn serve_while(
-    mut session: Session,
-    pty: &Pty,
-    listener: Option<&TcpListener>,
+    robots: &mut dyn Robots,
+    links: Vec<Link>,
     options: ServeOptions,
     running: impl Fn() -> bool,
 ) -> Result<()> {
-    let banner = session.power_on();
-    let _ = pty.write(&banner, WRITE_TIMEOUT);
-    let mut decoder = LineDecoder::default();
+    let mut ports = Vec::new();
+    let mut listeners = Vec::new();
+    for (i, link) in links.into_iter().enumerate() {
+        let seed = options.seed.wrapping_add(i as u64);
+        let mut port = PtyPort::new(link.pty, i, options.pacing, options.baud_check, seed);
+        port.power_on(robots);
+        ports.push(port);
+        if let Some(l) = link.tcp {
+            listeners.push((i, l));
+        }
+    }
     let mut clients: Vec<Client> = Vec::new();
     let mut buf = vec![0u8; READ_CHUNK];
     while running() {
-        pty.clear_exclusive();
-        let (pty_ready, listen_ready, client_ready) = {
-            let mut fds = vec![PollFd::new(pty.master_fd(), PollFlags::POLLIN)];
-            if let Some(l) = listener {
-                fds.push(PollFd::new(l.as_fd(), PollFlags::POLLIN));
-            }
-            for c in &clients {
-                fds.push(PollFd::new(c.stream.as_fd(), PollFlags::POLLIN));
-            }
-            match poll(&mut fds, PollTimeout::from(POLL_MS)) {
-                Ok(_) => {}
-                Err(nix::errno::Errno::EINTR) => continue,
-                Err(e) => return Err(EmuError::sys("poll", e)),
-            }
-            let ready = |f: &PollFd| {
-                f.revents().is_some_and(|r| {
-                    r.intersects(PollFlags::POLLIN | PollFlags::POLLHUP | PollFlags::POLLERR)
-                })
-            };
-            let first_client = 1 + usize::from(listener.is_some());
-            (
-                ready(&fds[0]),
-                listener.is_some() && ready(&fds[1]),
-                fds[first_client..].iter().map(ready).collect::<Vec<_>>(),
-            )
-        };
-        if pty_ready {
-            let n = pty
-                .read(&mut buf)
-                .map_err(|e| EmuError::io("reading the pty", e))?;
-            if n == 0 {
-                // A hang-up without a reader: nothing to do but wait a little.
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            decoder.push(&buf[..n]);
-            for out in drain(&mut session, &mut decoder)? {
-                wait(&out, options.pacing);
-                let dropped = pty
-                    .write(&out.bytes, WRITE_TIMEOUT)
-                    .map_err(|e| EmuError::io("writing the pty", e))?;
-                if dropped > 0 {
-                    log::warn!("no client is reading: {dropped} reply bytes dropped");
-                }
+        let wait = next_wait(&ports, &clients);
+        let ready = wait_for_input(&ports, &listeners, &clients, wait)?;
+        let now = Instant::now();
+        for port in &mut ports {
+            port.track_clients(robots)?;
+        }
+        for (port, &readable) in ports.iter_mut().zip(&ready.ptys) {
+            if readable {
+                port.read_input(robots, &mut buf, now)?;
             }
         }
-        if listen_ready {
-            if let Some(l) = listener {
-                while let Ok((stream, peer)) = l.accept() {
-                    if clients.len() >= MAX_CLIENTS {
-                        log::warn!("tcp: refusing {peer}: {MAX_CLIENTS} clients already");
-                        continue;
-                    }
-                    match Client::new(stream) {
-                        Ok(c) => {
-                            log::info!("tcp: client {peer} connected");
-                            clients.push(c);
-                        }
-                        Err(e) => log::warn!("tcp: {peer}: {e}"),
-                    }
-                }
+        for (&(robot, ref l), &readable) in listeners.iter().zip(&ready.listeners) {
+            if readable {
+                accept(l, robot, &options, &mut clients);
             }
         }
-        let mut closed = Vec::new();
-        for (i, ready) in client_ready.into_iter().enumerate() {
-            if !ready {
-                continue;
-            }
-            let c = &mut clients[i];
-            match c.read(&mut buf) {
-                Ok(Some(n)) => {
-                    c.decoder.push(&buf[..n]);
-                    for out in drain(&mut session, &mut c.decoder)? {
-                        wait(&out, options.pacing);
-                        if c.write(&out.bytes, WRITE_TIMEOUT).is_err() {
-                            closed.push(i);
-                            break;
-                        }
-                    }
-                }
-                Ok(None) | Err(_) => closed.push(i),
+        for (c, &readable) in clients.iter_mut().zip(&ready.clients) {
+            if readable {
+                read_client(c, robots, &mut buf, now)?;
             }
         }
-        closed.dedup();
-        for i in closed.into_iter().rev() {
-            log::info!("tcp: client disconnected");
-            clients.remove(i);
+        let now = Instant::now();
+        for port in &mut ports {
+            port.step(now, robots)?;
+        }
+        for c in &mut clients {
+            c.channel.step(now, robots, &mut c.wire)?;
+            c.wire.flush();
+            if options
+                .tcp
+                .idle_timeout
+                .is_some_and(|t| now.duration_since(c.last_input) > t)
+            {
+                log::info!("tcp: {} idle; disconnecting it", c.peer);
+                c.close();
+            }
+        }
+        for mut c in extract_dead(&mut clients) {
+            log::info!("tcp: {} disconnected", c.peer);
+            c.channel.hang_up(robots)?;
         }
     }
     Ok(())
+}
+
+/// Serves one robot on `pty` and, optionally, TCP clients of `listener` (see [`serve`]).
+pub fn serve_session(
+    session: &mut Session,
+    pty: Pty,
+    listener: Option<TcpListener>,
+    options: ServeOptions,
+) -> Result<()> {
+    let links = vec![Link { pty, tcp: listener }];
+    serve(session, links, options)
+}
+
+fn extract_dead(clients: &mut Vec<Client>) -> Vec<Client> {
+    let (dead, alive) = std::mem::take(clients)
+        .into_iter()
+        .partition(Client::is_dead);
+    *clients = alive;
+    dead
+}
+
+fn next_wait(ports: &[PtyPort], clients: &[Client]) -> Duration {
+    let due = ports
+        .iter()
+        .map(|p| &p.channel)
+        .chain(clients.iter().map(|c| &c.channel))
+        .filter_map(|c| c.next_due())
+        .min();
+    due.map_or(MAX_WAIT, |t| {
+        t.saturating_duration_since(Instant::now()).min(MAX_WAIT)
+    })
+}
+
+/// Which descriptors have input.
+struct Ready {
+    ptys: Vec<bool>,
+    listeners: Vec<bool>,
+    clients: Vec<bool>,
+}
+
+fn wait_for_input(
+    ports: &[PtyPort],
+    listeners: &[(usize, TcpListener)],
+    clients: &[Client],
+    wait: Duration,
+) -> Result<Ready> {
+    let input = PollFlags::POLLIN;
+    let mut fds = Vec::with_capacity(2 * ports.len() + listeners.len() + clients.len());
+    for p in ports {
+        fds.push(PollFd::new(p.pty().watch().fd(), input));
+        fds.push(PollFd::new(p.pty().master_fd(), input));
+    }
+    for (_, l) in listeners {
+        fds.push(PollFd::new(l.as_fd(), input));
+    }
+    for c in clients {
+        let mut flags = input;
+        if c.wire.has_backlog() {
+            flags |= PollFlags::POLLOUT;
+        }
+        fds.push(PollFd::new(c.wire.stream().as_fd(), flags));
+    }
+    let timeout = TimeSpec::from_duration(wait);
+    match ppoll(&mut fds, Some(timeout), None) {
+        Ok(_) | Err(nix::errno::Errno::EINTR) => {}
+        Err(e) => return Err(EmuError::sys("ppoll", e)),
+    }
+    let has_input = |f: &PollFd| {
+        f.revents().is_some_and(|r| {
+            r.intersects(PollFlags::POLLIN | PollFlags::POLLHUP | PollFlags::POLLERR)
+        })
+    };
+    let n = 2 * ports.len();
+    Ok(Ready {
+        ptys: (0..ports.len())
+            .map(|i| has_input(&fds[2 * i + 1]))
+            .collect(),
+        listeners: fds[n..n + listeners.len()].iter().map(has_input).collect(),
+        clients: fds[n + listeners.len()..].iter().map(has_input).collect(),
+    })
+}
+
+fn accept(l: &TcpListener, robot: usize, options: &ServeOptions, clients: &mut Vec<Client>) {
+    while let Ok((stream, peer)) = l.accept() {
+        let max = options.tcp.max_clients;
+        if clients.len() >= max {
+            log::warn!("tcp: refusing {peer}: {max} clients already");
+            tcp::refuse(
+                stream,
+                &format!("too many clients ({max} connected; the limit is --max-clients {max})"),
+            );
+            continue;
+        }
+        match Client::new(stream, peer, robot, options.pacing) {
+            Ok(c) => {
+                log::info!("tcp: client {peer} connected");
+                clients.push(c);
+            }
+            Err(e) => log::warn!("tcp: {peer}: {e}"),
+        }
+    }
+}
+
+fn read_client(
+    c: &mut Client,
+    robots: &mut dyn Robots,
+    buf: &mut [u8],
+    now: Instant,
+) -> Result<()> {
+    loop {
+        match c.read(buf) {
+            Ok(Some(0)) => return Ok(()),
+            Ok(Some(n)) => {
+                c.last_input = now;
+                let baud = robots.baud(c.channel.robot());
+                c.channel.receive(&buf[..n], baud, now);
+            }
+            Ok(None) | Err(_) => {
+                c.close();
+                return Ok(());
+            }
+        }
+    }
 }

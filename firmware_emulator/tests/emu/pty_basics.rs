@@ -19,12 +19,8 @@ fn prints_the_path_publishes_the_link_and_removes_it_on_a_stop_signal() {
             emu.pty
         );
         let mut raw = Client::open(&emu.link);
-        // The power-on banner waits in the line for the first client.
-        let mut banner = String::new();
-        while !banner.contains("Serial Communication Protocol") {
-            banner.push_str(&raw.line());
-            banner.push('\n');
-        }
+        // The power-on banner went out while nobody had the port open: it is lost.
+        assert!(raw.ask("N").starts_with("n,"));
         drop(raw);
         let status = emu.signal(sig);
         assert!(status.success(), "{sig}: {status:?}");

@@ -196,13 +196,18 @@ fn parse_tool(line: &str) -> Result<Command, CommandParseError> {
     let extra = words.next();
     let malformed =
         |command: &'static str, reason: String| CommandParseError::Malformed { command, reason };
+    let no_argument = |name: &'static str, tool: Tool| match arg {
+        None => Ok(tool),
+        Some(_) => Err(malformed(name, "takes no argument".into())),
+    };
     let tool = match word {
-        "restart" | "list" if arg.is_some() => {
-            let name = if word == "restart" { "restart" } else { "list" };
-            return Err(malformed(name, "takes no argument".into()));
-        }
-        "restart" => Tool::Restart,
-        "list" => Tool::List,
+        "restart" => no_argument("restart", Tool::Restart)?,
+        "list" => no_argument("list", Tool::List)?,
+        "k-team" => no_argument("k-team", Tool::KTeam)?,
+        "k" if arg == Some("team") && extra.is_none() => Tool::KTeam,
+        "net" => no_argument("net", Tool::Net)?,
+        "memory" => no_argument("memory", Tool::Memory)?,
+        "process" => no_argument("process", Tool::Process)?,
         "help" if extra.is_some() => {
             return Err(malformed("help", "takes at most one argument".into()))
         }
