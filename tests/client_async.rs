@@ -104,7 +104,7 @@ async fn async_client_over_a_tokio_serial_pty_pair() {
         ],
     ));
     let mut client = AsyncClient::new(slave, config()).await.expect("client");
-    assert_eq!(client.version().await.expect("B").bios, "6.01");
+    assert_eq!(client.version().await.expect("B").bios.to_string(), "6.01");
     client.set_speed(0, 0).await.expect("D");
     assert!(client.motion_status().await.expect("K").on_target());
     assert_eq!(

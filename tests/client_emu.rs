@@ -37,7 +37,7 @@ fn faulty(spec: &str) -> Emulator {
 fn the_typed_api_drives_the_emulator() {
     let emu = Emulator::start(Options::default());
     let mut robot = connect(&emu, fast());
-    assert!(!robot.version().expect("B").bios.is_empty());
+    assert_eq!(robot.version().expect("B").bios.to_string(), "6.01");
     robot.set_position_counters(0, 0).expect("G");
     robot
         .set_profile(Profile::PerWheel {
@@ -205,11 +205,14 @@ fn reconnect_reopens_the_link_after_the_robot_comes_back() {
         })
     });
     // The read fails on the dead link and reopens the link when the new emulator publishes it.
-    // The new robot greets with its banner: that is a restart (its counters are zero again), and
-    // it is reported as such rather than hidden by the retry.
-    let err = robot.read_position().unwrap_err();
-    assert_eq!(err.kind(), ErrorKind::Restarted, "{err}");
-    let h = robot.read_position().expect("H after reconnect");
+    // The new robot's power-on banner went out while no host had its port open, so it is lost
+    // as on a real line (spec 7); were it seen, it is reported as a restart, never hidden by
+    // the retry. Either way the new robot's counters are zero.
+    let h = match robot.read_position() {
+        Err(e) if e.kind() == ErrorKind::Restarted => robot.read_position(),
+        other => other,
+    }
+    .expect("H after reconnect");
     assert_eq!((h.left, h.right), (0, 0));
     drop(second.join().expect("second emulator"));
     drop(first);

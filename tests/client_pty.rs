@@ -94,7 +94,7 @@ fn typed_calls_over_a_pty_with_banner_garbage_and_unplug() {
     };
     let mut robot = open_serial(&path, 9600, config).expect("open the pty");
     drop(slave);
-    assert_eq!(robot.version().expect("B").bios, "6.01");
+    assert_eq!(robot.version().expect("B").bios.to_string(), "6.01");
     // The responder garbles this reply; the client retries and gets the good one.
     let h = robot.read_position().expect("H after a retry");
     assert_eq!((h.left, h.right), (12, -3));

@@ -202,7 +202,7 @@ fn banner_on_open_is_flushed_and_a_later_one_is_a_restart() {
         .on("H", Reaction::Reply(banner.to_vec()))
         .reply("H", "h,0,0");
     let mut c = Client::new(script, ClientConfig::default()).expect("open");
-    assert_eq!(c.version().expect("version").bios, "6.01");
+    assert_eq!(c.version().expect("version").bios.to_string(), "6.01");
     assert_eq!(c.restarts(), 0);
     assert_eq!(c.read_position().unwrap_err().kind(), ErrorKind::Restarted);
     assert_eq!(c.restarts(), 1);
@@ -222,7 +222,7 @@ fn an_unplugged_link_is_an_io_error() {
 #[test]
 fn pipelining_matches_replies_in_order() {
     let script = ScriptTransport::new()
-        .reply("B", "b,1,2")
+        .reply("B", "b,1.00,2.00")
         .on("H", Reaction::Silence)
         .reply("K", "k,1,1,0,1,1,0")
         .reply("H", "h,5,6");
@@ -247,37 +247,37 @@ fn pipelined_replies_are_matched_in_order_or_reported() {
     let cases: &[(&str, &[u8], Want)] = &[
         (
             "all answered",
-            b"b,1,2\r\nh,5,6\r\nk,1,1,0,1,1,0\r\n",
+            b"b,1.00,2.00\r\nh,5,6\r\nk,1,1,0,1,1,0\r\n",
             [Ok(()), Ok(()), Ok(())],
         ),
         (
             "the middle reply lost",
-            b"b,1,2\r\nk,1,1,0,1,1,0\r\n",
+            b"b,1.00,2.00\r\nk,1,1,0,1,1,0\r\n",
             [Ok(()), Err(ErrorKind::BadReply), Ok(())],
         ),
         (
             "the middle reply garbled",
-            b"b,1,2\r\nh,\xff\r\nk,1,1,0,1,1,0\r\n",
+            b"b,1.00,2.00\r\nh,\xff\r\nk,1,1,0,1,1,0\r\n",
             [Ok(()), Err(ErrorKind::BadReply), Ok(())],
         ),
         (
             "a stale reply first",
-            b"d\r\nb,1,2\r\nh,5,6\r\nk,1,1,0,1,1,0\r\n",
+            b"d\r\nb,1.00,2.00\r\nh,5,6\r\nk,1,1,0,1,1,0\r\n",
             [Ok(()), Ok(()), Ok(())],
         ),
         (
             "the last one missing",
-            b"b,1,2\r\nh,5,6\r\n",
+            b"b,1.00,2.00\r\nh,5,6\r\n",
             [Ok(()), Ok(()), Err(ErrorKind::Timeout)],
         ),
         (
             "a restart midway",
-            b"b,1,2\r\nROM of minirobot KII\r\n",
+            b"b,1.00,2.00\r\nROM of minirobot KII\r\n",
             [Ok(()), Err(ErrorKind::Restarted), Err(ErrorKind::Restarted)],
         ),
         (
             "an error reply",
-            b"b,1,2\r\nz,Protocol error\r\nk,1,1,0,1,1,0\r\n",
+            b"b,1.00,2.00\r\nz,Protocol error\r\nk,1,1,0,1,1,0\r\n",
             [Ok(()), Err(ErrorKind::Protocol), Ok(())],
         ),
     ];

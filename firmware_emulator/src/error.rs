@@ -26,7 +26,7 @@ pub enum EmuError {
         /// What is wrong with it.
         problem: String,
     },
-    /// `--link` names a link that another live process (another `khepera-emu`) serves.
+    /// `--link` names a link that another live `khepera-emu` owns (it holds the link's lock).
     #[error(
         "link {link} points to {target}, which is live (another khepera-emu serves it); stop that \
          one, choose another --link, or pass --force to take the link over"

@@ -22,6 +22,7 @@ use crate::error::{EmuError, Result};
 pub struct PtyWire {
     pty: Pty,
     open: bool,
+    stale: bool,
     baud_check: bool,
     rng: StdRng,
     warned: HashSet<(u32, u32)>,
@@ -33,7 +34,9 @@ impl PtyWire {
         if !self.baud_check {
             return None;
         }
-        let host = self.pty.client_speed().filter(|&h| h != baud)?;
+        let host = self.pty.client_speed();
+        log::trace!("pty: host at {host:?} baud, robot at {baud}");
+        let host = host.filter(|&h| h != baud)?;
         if self.warned.insert((host, baud)) {
             eprintln!(
                 "khepera-emu: warning: the host's port {} is at {host} baud and the robot's \
@@ -69,6 +72,9 @@ impl Wire for PtyWire {
         if !self.open {
             return;
         }
+        if std::mem::take(&mut self.stale) {
+            self.pty.discard_unread();
+        }
         match self.pty.write(bytes) {
             Ok(0) => {}
             Ok(n) => log::debug!("pty: the client's input buffer is full: {n} bytes lost"),
@@ -93,6 +99,7 @@ impl PtyPort {
             wire: PtyWire {
                 pty,
                 open: false,
+                stale: false,
                 baud_check,
                 rng: StdRng::seed_from_u64(seed),
                 warned: HashSet::new(),
@@ -106,26 +113,53 @@ impl PtyPort {
         &self.wire.pty
     }
 
-    /// Applies the clients' comings and goings (before any input of this round is read).
-    pub fn track_clients(&mut self, robots: &mut dyn Robots) -> Result<()> {
-        for change in self.wire.pty.watch_mut().changes() {
+    /// Applies the clients' comings and goings, in order, before the input of this round is
+    /// read. A client that opens a port nobody had open starts with an empty input queue (a
+    /// second client joining one already open disturbs nothing); when the port opens, or the
+    /// last client closes it, after a client wrote, the bytes waiting are the earlier client's:
+    /// they are read and executed first, their replies lost, so that they never reach a later
+    /// client.
+    pub fn track_clients(
+        &mut self,
+        robots: &mut dyn Robots,
+        buf: &mut [u8],
+        now: std::time::Instant,
+    ) -> Result<()> {
+        let changes = self.wire.pty.watch_mut().changes();
+        let mut wrote = false;
+        for &change in &changes {
             match change {
-                PortChange::Opened => {
+                PortChange::Wrote => wrote = true,
+                PortChange::Opened { first: false } => {
+                    log::info!("pty: another client opened the port");
+                }
+                PortChange::Opened { first: true } => {
                     log::info!("pty: a client opened the port");
-                    self.wire.pty.discard_unread();
+                    self.wire.open = false;
+                    if std::mem::take(&mut wrote) {
+                        self.read_input(robots, buf, now)?;
+                    }
                     self.channel.hang_up(robots)?;
+                    self.wire.pty.discard_unread();
                     self.wire.open = true;
+                    self.wire.stale = true;
                 }
                 PortChange::ClientClosed => self.wire.pty.clear_exclusive(),
                 PortChange::LastClosed => {
                     log::info!("pty: the last client closed the port");
                     self.wire.open = false;
+                    if std::mem::take(&mut wrote) {
+                        self.read_input(robots, buf, now)?;
+                    }
                     self.channel.hang_up(robots)?;
                     self.wire.pty.discard_unread();
                     self.wire.pty.clear_exclusive();
-                    self.wire.pty.set_speed(robots.baud(self.channel.robot()))?;
                 }
             }
+        }
+        // Back to the robot's speed only if no new client has opened (and set a speed) since.
+        if changes.contains(&PortChange::LastClosed) && !self.wire.open {
+            self.wire.pty.set_speed(robots.baud(self.channel.robot()))?;
         }
         Ok(())
     }

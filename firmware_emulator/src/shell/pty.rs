@@ -9,8 +9,9 @@ use std::os::fd::{AsFd, AsRawFd, BorrowedFd, OwnedFd};
 use std::path::{Path, PathBuf};
 
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
+use nix::libc;
 use nix::sys::termios::{
-    cfgetospeed, cfmakeraw, cfsetspeed, tcflush, tcgetattr, tcsetattr, BaudRate, FlushArg, SetArg,
+    cfmakeraw, cfsetspeed, tcflush, tcgetattr, tcsetattr, BaudRate, FlushArg, SetArg,
 };
 
 use super::watch::OpenWatch;
@@ -39,6 +40,9 @@ impl Pty {
         let flags = OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK;
         fcntl(&pair.master, FcntlArg::F_SETFL(flags)).map_err(|e| EmuError::sys("fcntl", e))?;
         let watch = OpenWatch::new(&path)?;
+        let flags = fcntl(&pair.slave, FcntlArg::F_GETFL).map_err(|e| EmuError::sys("fcntl", e))?;
+        let flags = OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK;
+        fcntl(&pair.slave, FcntlArg::F_SETFL(flags)).map_err(|e| EmuError::sys("fcntl", e))?;
         let pty = Pty {
             master: File::from(pair.master),
             slave: pair.slave,
@@ -49,26 +53,50 @@ impl Pty {
         Ok(pty)
     }
 
-    /// Sets the slave's speed to `baud` (a rate termios has no code for is left alone).
+    /// Sets the slave's speed to `baud`: a standard rate by its termios code, any other as a
+    /// custom speed (`BOTHER`), as serial drivers take it.
     pub fn set_speed(&self, baud: u32) -> Result<()> {
-        let Some(code) = baud_code(baud) else {
-            log::warn!("pty: {baud} baud has no termios speed; the host's speed is not set");
-            return Ok(());
-        };
-        let mut t = tcgetattr(&self.slave).map_err(|e| EmuError::sys("tcgetattr", e))?;
-        cfsetspeed(&mut t, code).map_err(|e| EmuError::sys("cfsetspeed", e))?;
-        tcsetattr(&self.slave, SetArg::TCSANOW, &t).map_err(|e| EmuError::sys("tcsetattr", e))
+        if let Some(code) = baud_code(baud) {
+            let mut t = tcgetattr(&self.slave).map_err(|e| EmuError::sys("tcgetattr", e))?;
+            cfsetspeed(&mut t, code).map_err(|e| EmuError::sys("cfsetspeed", e))?;
+            return tcsetattr(&self.slave, SetArg::TCSANOW, &t)
+                .map_err(|e| EmuError::sys("tcsetattr", e));
+        }
+        let mut t = self.termios2()?;
+        let speed_bits = libc::CBAUD | (libc::CBAUD << libc::IBSHIFT);
+        t.c_cflag = (t.c_cflag & !speed_bits) | libc::BOTHER | (libc::BOTHER << libc::IBSHIFT);
+        t.c_ispeed = baud;
+        t.c_ospeed = baud;
+        // SAFETY: TCSETS2 reads a termios2 from a valid pointer; the fd is our open slave.
+        let r = unsafe { libc::ioctl(self.slave.as_raw_fd(), libc::TCSETS2, &t) };
+        if r != 0 {
+            return Err(EmuError::sys("TCSETS2", nix::errno::Errno::last()));
+        }
+        Ok(())
     }
 
-    /// The speed the client set on its end, if it is a standard rate.
+    fn termios2(&self) -> Result<libc::termios2> {
+        // SAFETY: termios2 is plain data; TCGETS2 fills it from our open slave fd.
+        let mut t: libc::termios2 = unsafe { std::mem::zeroed() };
+        let r = unsafe { libc::ioctl(self.slave.as_raw_fd(), libc::TCGETS2, &mut t) };
+        if r != 0 {
+            return Err(EmuError::sys("TCGETS2", nix::errno::Errno::last()));
+        }
+        Ok(t)
+    }
+
+    /// The output speed the client set on its end, in baud (standard or custom), if any.
     pub fn client_speed(&self) -> Option<u32> {
-        let t = tcgetattr(&self.slave).ok()?;
-        baud_value(cfgetospeed(&t))
+        self.termios2().ok().map(|t| t.c_ospeed).filter(|&s| s > 0)
     }
 
     /// Discards what is queued for the client to read (stale replies).
     pub fn discard_unread(&self) {
         let _ = tcflush(&self.slave, FlushArg::TCIFLUSH);
+        // What the line discipline had not taken in yet at the flush has arrived since: read it
+        // away on our own (non-blocking) slave fd.
+        let mut buf = [0u8; 1024];
+        while matches!(nix::unistd::read(&self.slave, &mut buf), Ok(n) if n > 0) {}
     }
 
     /// The slave's path (`/dev/pts/N`).
@@ -147,8 +175,4 @@ const RATES: [(u32, BaudRate); 15] = [
 
 fn baud_code(baud: u32) -> Option<BaudRate> {
     RATES.iter().find(|(b, _)| *b == baud).map(|(_, c)| *c)
-}
-
-fn baud_value(code: BaudRate) -> Option<u32> {
-    RATES.iter().find(|(_, c)| *c == code).map(|(b, _)| *b)
 }

@@ -88,7 +88,7 @@ pub fn serve_while(
         let ready = wait_for_input(&ports, &listeners, &clients, wait)?;
         let now = Instant::now();
         for port in &mut ports {
-            port.track_clients(robots)?;
+            port.track_clients(robots, &mut buf, now)?;
         }
         for (port, &readable) in ports.iter_mut().zip(&ready.ptys) {
             if readable {

@@ -1,6 +1,6 @@
 //! [`OpenWatch`]: who has the pty's slave open, from inotify `IN_OPEN` / `IN_CLOSE` events on its
-//! path (rust-notes.md). The emulator's own slave fd was opened before the watch, so only
-//! clients are counted.
+//! path (rust-notes.md), and when a client wrote (`IN_MODIFY`), in order. The emulator's own
+//! slave fd was opened before the watch (and never writes), so only clients are seen.
 
 use std::os::fd::{AsFd, BorrowedFd};
 use std::path::Path;
@@ -12,8 +12,13 @@ use crate::error::{EmuError, Result};
 /// A change in who has the port open.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PortChange {
-    /// The first client opened the port (none had it open before).
-    Opened,
+    /// A client opened the port (`first`: none had it open before).
+    Opened {
+        /// True when no other client had it open.
+        first: bool,
+    },
+    /// A client wrote to the port.
+    Wrote,
     /// A client closed it; others still have it open.
     ClientClosed,
     /// The last client closed it.
@@ -33,7 +38,10 @@ impl OpenWatch {
         let inotify = Inotify::init(InitFlags::IN_NONBLOCK | InitFlags::IN_CLOEXEC)
             .map_err(|e| EmuError::sys("inotify_init", e))?;
         inotify
-            .add_watch(slave, AddWatchFlags::IN_OPEN | AddWatchFlags::IN_CLOSE)
+            .add_watch(
+                slave,
+                AddWatchFlags::IN_OPEN | AddWatchFlags::IN_CLOSE | AddWatchFlags::IN_MODIFY,
+            )
             .map_err(|e| EmuError::sys(format!("watching {}", slave.display()), e))?;
         Ok(OpenWatch { inotify, open: 0 })
     }
@@ -61,9 +69,11 @@ impl OpenWatch {
                     self.open = self.open.max(1);
                 } else if e.mask.contains(AddWatchFlags::IN_OPEN) {
                     self.open += 1;
-                    if self.open == 1 {
-                        out.push(PortChange::Opened);
-                    }
+                    out.push(PortChange::Opened {
+                        first: self.open == 1,
+                    });
+                } else if e.mask.contains(AddWatchFlags::IN_MODIFY) {
+                    out.push(PortChange::Wrote);
                 } else if e.mask.intersects(AddWatchFlags::IN_CLOSE) && self.open > 0 {
                     self.open -= 1;
                     out.push(if self.open == 0 {

@@ -52,18 +52,50 @@ pub struct Emu {
     pub pty: PathBuf,
     pub link: PathBuf,
     pub stdout_rest: mpsc::Receiver<String>,
+    /// Stderr lines, when started with [`Emu::capturing`].
+    pub stderr: Option<mpsc::Receiver<String>>,
     pub dir: TempDir,
+}
+
+fn lines_of(reader: impl Read + Send + 'static) -> mpsc::Receiver<String> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(reader).lines() {
+            match line {
+                Ok(l) => {
+                    if tx.send(l).is_err() {
+                        break;
+                    }
+                }
+                Err(_) => break,
+            }
+        }
+    });
+    rx
 }
 
 impl Emu {
     /// Starts `khepera-emu --link DIR/robot` with `args`; waits for the first stdout line.
     pub fn start(args: &[&str]) -> Emu {
-        Emu::spawn(args, false)
+        Emu::spawn(args, false, false)
     }
 
     /// Like [`Emu::start`], with `--truth DIR/truth.csv` (see [`Emu::truth`]).
     pub fn with_truth(args: &[&str]) -> Emu {
-        Emu::spawn(args, true)
+        Emu::spawn(args, true, false)
+    }
+
+    /// Like [`Emu::start`], with stderr captured (see [`Emu::stderr_now`]).
+    pub fn capturing(args: &[&str]) -> Emu {
+        Emu::spawn(args, false, true)
+    }
+
+    /// The stderr lines printed so far (with [`Emu::capturing`]).
+    pub fn stderr_now(&self) -> Vec<String> {
+        self.stderr
+            .as_ref()
+            .map(|rx| rx.try_iter().collect())
+            .unwrap_or_default()
     }
 
     /// The truth file of [`Emu::with_truth`].
@@ -71,7 +103,7 @@ impl Emu {
         self.dir.path().join("truth.csv")
     }
 
-    fn spawn(args: &[&str], truth: bool) -> Emu {
+    fn spawn(args: &[&str], truth: bool, capture: bool) -> Emu {
         let dir = TempDir::new("emu");
         let link = dir.path().join("robot");
         let mut command = Command::new(binary());
@@ -84,23 +116,15 @@ impl Emu {
             .args(args)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
+            .stderr(if capture {
+                Stdio::piped()
+            } else {
+                Stdio::inherit()
+            })
             .spawn()
             .expect("starting khepera-emu");
-        let stdout = child.stdout.take().expect("stdout");
-        let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines() {
-                match line {
-                    Ok(l) => {
-                        if tx.send(l).is_err() {
-                            break;
-                        }
-                    }
-                    Err(_) => break,
-                }
-            }
-        });
+        let rx = lines_of(child.stdout.take().expect("stdout"));
+        let stderr = child.stderr.take().map(lines_of);
         let first = rx
             .recv_timeout(TIMEOUT)
             .expect("khepera-emu printed its pty path");
@@ -112,6 +136,7 @@ impl Emu {
             pty,
             link,
             stdout_rest: rx,
+            stderr,
             dir,
         }
     }
@@ -191,6 +216,26 @@ impl Client {
             file,
             decoder: LineDecoder::new(1024),
         })
+    }
+
+    /// Sets the port's speed, as a host program does.
+    pub fn set_speed(&self, baud: nix::sys::termios::BaudRate) {
+        let mut t = tcgetattr(&self.file).expect("tcgetattr");
+        nix::sys::termios::cfsetspeed(&mut t, baud).expect("cfsetspeed");
+        tcsetattr(&self.file, SetArg::TCSANOW, &t).expect("tcsetattr");
+    }
+
+    /// Sends `command`, then `B`: the lines before the `b,` reply (a multi-line tool's output).
+    pub fn ask_lines(&mut self, command: &str) -> Vec<String> {
+        self.send(format!("{command}\nB\n").as_bytes());
+        let mut lines = Vec::new();
+        loop {
+            let l = self.line();
+            if l.starts_with("b,") {
+                return lines;
+            }
+            lines.push(l);
+        }
     }
 
     pub fn file_ref(&self) -> &File {
