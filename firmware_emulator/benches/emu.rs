@@ -5,12 +5,10 @@
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use khepera_emulator::bench::PtyClient;
-use khepera_emulator::clock::ClockMode;
+use khepera_emulator::bench::{self, PtyClient};
 use khepera_emulator::firmware::{Firmware, FirmwareConfig};
 use khepera_emulator::sensors::Sensors;
-use khepera_emulator::session::{Session, SessionConfig};
-use khepera_emulator::shell::{self, Pty, ServeOptions};
+use khepera_emulator::shell;
 use khepera_emulator::World;
 use rand::SeedableRng;
 
@@ -39,25 +37,7 @@ fn firmware(c: &mut Criterion) {
 }
 
 fn pty(c: &mut Criterion) {
-    let fw = Firmware::new(World::load("fig15").unwrap(), FirmwareConfig::default(), 1);
-    let config = SessionConfig {
-        clock: ClockMode::Link,
-        ..SessionConfig::default()
-    };
-    let mut session = Session::new(fw, &config);
-    let pty = Pty::open(config.baud).unwrap();
-    let path = pty.path().to_path_buf();
-    let server = std::thread::spawn(move || {
-        shell::serve_session(
-            &mut session,
-            pty,
-            None,
-            ServeOptions {
-                pacing: false,
-                ..ServeOptions::default()
-            },
-        )
-    });
+    let (path, server) = bench::serve_in_background(World::load("fig15").unwrap()).unwrap();
     let mut client = PtyClient::open(&path).unwrap();
     client.sync().unwrap();
     let mut g = c.benchmark_group("pty_round_trip");

@@ -142,10 +142,11 @@ impl PtyClient {
     }
 }
 
-/// Serves a fresh link-clock, unpaced emulator of `world` on a pty in a background thread and
-/// measures `count` sequential round trips of each command. Stops the server afterwards (the
-/// process-wide stop flag is set: call this last in a process).
-pub fn pty_round_trips(world: World, commands: &[&str], count: usize) -> Result<Vec<LatencyStats>> {
+/// A fresh link-clock, unpaced emulator of `world` served on a pty in a background thread:
+/// the pty's path and the server (stopped by [`shell::request_stop`]).
+pub fn serve_in_background(
+    world: World,
+) -> Result<(std::path::PathBuf, std::thread::JoinHandle<Result<()>>)> {
     let fw = Firmware::new(world, FirmwareConfig::default(), 1);
     let config = SessionConfig {
         clock: ClockMode::Link,
@@ -154,17 +155,19 @@ pub fn pty_round_trips(world: World, commands: &[&str], count: usize) -> Result<
     let mut session = Session::new(fw, &config);
     let pty = Pty::open(config.baud)?;
     let path = pty.path().to_path_buf();
-    let server = std::thread::spawn(move || {
-        shell::serve_session(
-            &mut session,
-            pty,
-            None,
-            ServeOptions {
-                pacing: false,
-                ..ServeOptions::default()
-            },
-        )
-    });
+    let options = ServeOptions {
+        pacing: false,
+        ..ServeOptions::default()
+    };
+    let server = std::thread::spawn(move || shell::serve_session(&mut session, pty, None, options));
+    Ok((path, server))
+}
+
+/// Serves a fresh link-clock, unpaced emulator of `world` on a pty in a background thread and
+/// measures `count` sequential round trips of each command. Stops the server afterwards (the
+/// process-wide stop flag is set: call this last in a process).
+pub fn pty_round_trips(world: World, commands: &[&str], count: usize) -> Result<Vec<LatencyStats>> {
+    let (path, server) = serve_in_background(world)?;
     let result = (|| {
         let mut client = PtyClient::open(&path)?;
         client.sync()?;

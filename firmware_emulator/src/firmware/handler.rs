@@ -296,38 +296,20 @@ mod tests {
     }
 
     #[test]
-    fn position_and_speed_controllers_settle_exactly() {
-        // The C moves of the kMatlab and FASTSLAM sequences, each followed by D,0,0.
-        let cases: &[&[&str]] = &[
-            &["C,122,122"],
-            &["C,51,-51"],
-            &["C,510,-510"],
-            &["C,1000,1000"],
-            &["G,0,0", "C,510,-510"],
-            &["D,20,-20", "G,0,0", "C,510,-510"],
-        ];
-        for seq in cases {
-            let mut f = fw();
-            for c in *seq {
-                f.handle_line(c);
-                f.advance_to(f.now() + 500 * MS);
-            }
-            let target = seq.last().unwrap().trim_start_matches("C,");
-            f.advance_to(f.now() + 10_000 * MS);
-            let h = format!("h,{target}\r\n");
-            assert_eq!(String::from_utf8(f.handle_line("H")).unwrap(), h, "{seq:?}");
-            assert_eq!(f.handle_line("E"), b"e,0,0\r\n", "{seq:?}");
-            assert_eq!(f.handle_line("K"), b"k,1,1,0,1,1,0\r\n", "{seq:?}");
-            f.handle_line("D,0,0");
-            for _ in 0..3 {
-                f.advance_to(f.now() + 1_000 * MS);
-                assert_eq!(f.handle_line("E"), b"e,0,0\r\n", "{seq:?} then D,0,0");
-                assert_eq!(
-                    f.handle_line("K"),
-                    b"k,1,0,0,1,0,0\r\n",
-                    "{seq:?} then D,0,0"
-                );
-            }
-        }
+    fn e_and_k_read_zero_once_a_move_has_landed_and_after_d_0_0() {
+        // The ±1 limit cycle: the loop stopped on the landing tick, freezing E at that tick's
+        // increment, and a D,0,0 after it never ran a tick again (k,0,0,-1,0,0,1 for ever).
+        // The pty test `the_controllers_settle_exactly_through_the_pty` runs the full list.
+        let mut f = fw();
+        f.handle_line("G,0,0");
+        f.handle_line("C,510,-510");
+        f.advance_to(10_000 * MS);
+        assert_eq!(f.handle_line("H"), b"h,510,-510\r\n");
+        assert_eq!(f.handle_line("E"), b"e,0,0\r\n");
+        assert_eq!(f.handle_line("K"), b"k,1,1,0,1,1,0\r\n");
+        f.handle_line("D,0,0");
+        f.advance_to(11_000 * MS);
+        assert_eq!(f.handle_line("E"), b"e,0,0\r\n");
+        assert_eq!(f.handle_line("K"), b"k,1,0,0,1,0,0\r\n");
     }
 }

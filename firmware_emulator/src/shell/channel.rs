@@ -222,13 +222,31 @@ mod tests {
         rec.got
     }
 
+    /// A fresh session and channel at `t0` fed `bytes`, run until idle.
+    struct Exchange {
+        t0: Instant,
+        session: Session,
+        channel: Channel,
+        got: Vec<(Instant, u8)>,
+    }
+
+    fn exchange(pacing: bool, bytes: &[u8]) -> Exchange {
+        let t0 = Instant::now();
+        let mut session = session();
+        let mut channel = Channel::new(0, pacing, t0);
+        channel.receive(bytes, 9600, t0);
+        let got = run(&mut channel, &mut session);
+        Exchange {
+            t0,
+            session,
+            channel,
+            got,
+        }
+    }
+
     #[test]
     fn paced_replies_stream_a_character_time_apart_after_the_processing_time() {
-        let t0 = Instant::now();
-        let mut s = session();
-        let mut ch = Channel::new(0, true, t0);
-        ch.receive(b"B\nH\n", 9600, t0);
-        let got = run(&mut ch, &mut s);
+        let Exchange { t0, got, .. } = exchange(true, b"B\nH\n");
         let text: Vec<u8> = got.iter().map(|g| g.1).collect();
         assert_eq!(text, b"b,6.01,6.00\r\nh,0,0\r\n");
         let c = char_time(9600);
@@ -244,11 +262,12 @@ mod tests {
 
     #[test]
     fn without_pacing_replies_leave_at_once_and_a_late_step_catches_up() {
-        let t0 = Instant::now();
-        let mut s = session();
-        let mut ch = Channel::new(0, false, t0);
-        ch.receive(b"N\n", 9600, t0);
-        let got = run(&mut ch, &mut s);
+        let Exchange {
+            t0,
+            session: mut s,
+            got,
+            ..
+        } = exchange(false, b"N\n");
         assert!(got.iter().all(|g| g.0 == t0));
         let mut paced = Channel::new(0, true, t0);
         paced.receive(b"H\n", 9600, t0);
@@ -262,9 +281,12 @@ mod tests {
 
     #[test]
     fn hang_up_executes_what_arrived_and_drops_the_rest() {
-        let t0 = Instant::now();
-        let mut s = session();
-        let mut ch = Channel::new(0, true, t0);
+        let Exchange {
+            t0,
+            session: mut s,
+            channel: mut ch,
+            ..
+        } = exchange(true, b"");
         ch.receive(b"G,5,5\nH\nD,1", 9600, t0);
         ch.hang_up(&mut s).unwrap();
         assert_eq!(ch.next_due(), None);

@@ -136,11 +136,7 @@ impl PtyPort {
                 PortChange::Opened { first: true } => {
                     log::info!("pty: a client opened the port");
                     self.wire.open = false;
-                    if std::mem::take(&mut wrote) {
-                        self.read_input(robots, buf, now)?;
-                    }
-                    self.channel.hang_up(robots)?;
-                    self.wire.pty.discard_unread();
+                    self.settle_earlier(robots, buf, now, std::mem::take(&mut wrote))?;
                     self.wire.open = true;
                     self.wire.stale = true;
                 }
@@ -148,11 +144,7 @@ impl PtyPort {
                 PortChange::LastClosed => {
                     log::info!("pty: the last client closed the port");
                     self.wire.open = false;
-                    if std::mem::take(&mut wrote) {
-                        self.read_input(robots, buf, now)?;
-                    }
-                    self.channel.hang_up(robots)?;
-                    self.wire.pty.discard_unread();
+                    self.settle_earlier(robots, buf, now, std::mem::take(&mut wrote))?;
                     self.wire.pty.clear_exclusive();
                 }
             }
@@ -161,6 +153,23 @@ impl PtyPort {
         if changes.contains(&PortChange::LastClosed) && !self.wire.open {
             self.wire.pty.set_speed(robots.baud(self.channel.robot()))?;
         }
+        Ok(())
+    }
+
+    /// Ends an earlier client's session on a closed port: what it wrote (if it `wrote` since the
+    /// last read) is executed with its replies lost, and what waits unread is discarded.
+    fn settle_earlier(
+        &mut self,
+        robots: &mut dyn Robots,
+        buf: &mut [u8],
+        now: std::time::Instant,
+        wrote: bool,
+    ) -> Result<()> {
+        if wrote {
+            self.read_input(robots, buf, now)?;
+        }
+        self.channel.hang_up(robots)?;
+        self.wire.pty.discard_unread();
         Ok(())
     }
 
