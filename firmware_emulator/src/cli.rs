@@ -424,8 +424,17 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
         .map(|a| shell::tcp::parse_addr(a, args.allow_remote))
         .transpose()
         .map_err(|e| usage(e.to_string()))?;
-    if args.max_clients == 0 {
-        return Err(usage("--max-clients 0: must be at least 1".into()));
+    if !(1..=1024).contains(&args.max_clients) {
+        return Err(usage(format!(
+            "--max-clients {} is not in 1..=1024",
+            args.max_clients
+        )));
+    }
+    if args.idle_timeout > 86_400 {
+        return Err(usage(format!(
+            "--idle-timeout {} is more than a day (86400 s)",
+            args.idle_timeout
+        )));
     }
     let listener = addr.map(shell::tcp::listen).transpose()?;
     shell::install_stop_handlers()?;

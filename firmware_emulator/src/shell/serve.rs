@@ -118,7 +118,7 @@ pub fn serve_while(
                 .is_some_and(|t| now.duration_since(c.last_input) > t)
             {
                 log::info!("tcp: {} idle; disconnecting it", c.peer);
-                c.close();
+                c.refuse_idle(now.duration_since(c.last_input).as_secs());
             }
         }
         for mut c in extract_dead(&mut clients) {
@@ -214,10 +214,7 @@ fn accept(l: &TcpListener, robot: usize, options: &ServeOptions, clients: &mut V
         let max = options.tcp.max_clients;
         if clients.len() >= max {
             log::warn!("tcp: refusing {peer}: {max} clients already");
-            tcp::refuse(
-                stream,
-                &format!("too many clients ({max} connected; the limit is --max-clients {max})"),
-            );
+            tcp::refuse(stream, &format!("too many clients ({max})"));
             continue;
         }
         match Client::new(stream, peer, robot, options.pacing) {

@@ -1,7 +1,8 @@
 //! TCP clients of the same firmware (`--tcp ADDR`), under the policy every TCP server of the
 //! project shares: loopback unless `--allow-remote`, at most `--max-clients` at once, closed
 //! after `--idle-timeout` seconds without a byte; a refused client reads one line
-//! `refused: <reason>\r\n` before the close.
+//! `refused: <reason>\r\n` before the close (`too many clients (N)`, `idle for N s`), as from
+//! `khepera bridge`.
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
@@ -181,6 +182,13 @@ impl Client {
     /// Marks the client for removal.
     pub fn close(&mut self) {
         self.wire.dead = true;
+    }
+
+    /// Tells an idle client why it is closed (`refused: idle for N s`), then marks it.
+    pub fn refuse_idle(&mut self, seconds: u64) {
+        let line = format!("refused: idle for {seconds} s\r\n");
+        let _ = self.wire.stream.write(line.as_bytes());
+        self.close();
     }
 }
 

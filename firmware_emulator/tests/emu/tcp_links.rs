@@ -39,11 +39,11 @@ fn a_client_beyond_the_limit_reads_why_and_an_idle_one_is_closed() {
         text.starts_with("refused: too many clients") && text.ends_with("\r\n"),
         "{text:?}"
     );
-    // The first, silent for over a second, is closed.
+    // The first, silent for over a second, is told why and closed.
     let t0 = Instant::now();
-    let mut rest = Vec::new();
-    let n = (&first).read_to_end(&mut rest).unwrap_or(0);
-    assert_eq!(n, 0);
+    let mut rest = String::new();
+    (&first).read_to_string(&mut rest).unwrap();
+    assert!(rest.starts_with("refused: idle for "), "{rest:?}");
     assert!(t0.elapsed() < Duration::from_secs(10), "{:?}", t0.elapsed());
     // Its place is free again.
     let third = TcpStream::connect(&addr).unwrap();
