@@ -8,7 +8,7 @@ use std::thread;
 use std::time::Duration;
 
 use khepera::client::{open_serial, ClientConfig, ErrorKind, OpenError};
-use khepera::protocol::{Command, Response};
+use khepera::protocol::{Command, FirmwareVersion, Response};
 use serialport::{SerialPort, TTYPort};
 
 /// `TTYPort::pair` is not safe to call from parallel tests.
@@ -58,8 +58,8 @@ fn responder(
 fn firmware(line: &str, count: usize) -> Vec<u8> {
     let reply = match Command::parse(line) {
         Ok(Command::ReadVersion) => Response::Version {
-            bios: "6.01".into(),
-            protocol: "6.00".into(),
+            bios: FirmwareVersion::new(6, 1),
+            protocol: FirmwareVersion::new(6, 0),
         },
         Ok(Command::ReadPosition) if count == 1 => return b"h,1\xfe2,\r\n".to_vec(),
         Ok(Command::ReadPosition) => Response::Position {
@@ -94,7 +94,7 @@ fn typed_calls_over_a_pty_with_banner_garbage_and_unplug() {
     };
     let mut robot = open_serial(&path, 9600, config).expect("open the pty");
     drop(slave);
-    assert_eq!(robot.version().expect("B").bios, "6.01");
+    assert_eq!(robot.version().expect("B").bios.to_string(), "6.01");
     // The responder garbles this reply; the client retries and gets the good one.
     let h = robot.read_position().expect("H after a retry");
     assert_eq!((h.left, h.right), (12, -3));
