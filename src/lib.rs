@@ -52,4 +52,6 @@ pub mod experiments;
 pub use khepera_fastslam as fastslam;
 pub mod input;
 pub mod plot;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 pub mod slam;

@@ -19,6 +19,8 @@ mod emulator;
 mod filter;
 mod monitor;
 mod ports;
+#[cfg(feature = "ros2")]
+mod ros2;
 mod score;
 mod send;
 mod slam;
@@ -72,6 +74,9 @@ pub enum Command {
     /// The report's comparisons: worlds × sensor models × resampling, scored, as a table.
     #[cfg(feature = "emulator")]
     SlamCompare(compare::Args),
+    /// The robot as a ROS 2 node: odom, tf, joint_states, ps0..ps7, scan, ls0..ls7; cmd_vel.
+    #[cfg(feature = "ros2")]
+    Ros2(ros2::Args),
 }
 
 /// `-1` is a value, not an unknown flag, in every subcommand (clap's default would say
@@ -102,7 +107,9 @@ pub fn init_logging(verbose: u8, quiet: bool) {
             _ => "trace",
         }
     };
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level)).init();
+    // ros2-client warns on every start that ROS_DISTRO is unset: not our users' concern.
+    let filter = format!("{level},ros2_client::distributions=error");
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(filter)).init();
 }
 
 /// Runs one subcommand.
@@ -123,5 +130,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Demo(args) => demo::run(args),
         #[cfg(feature = "emulator")]
         Command::SlamCompare(args) => compare::run(args),
+        #[cfg(feature = "ros2")]
+        Command::Ros2(args) => ros2::run(args),
     }
 }

@@ -10,7 +10,7 @@ use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
 use khepera::client::{Client, Transport};
 use khepera::fastslam::ResampleMode;
-use khepera::slam::controller::{self, ControllerConfig, RunRecord};
+use khepera::slam::controller::{self, ControllerConfig, RunRecord, StepView};
 use khepera::slam::plan::Plan;
 use khepera::slam::plots::Truth;
 use khepera::slam::score::parse_truth;
@@ -119,6 +119,10 @@ pub struct Args {
     /// The world of the ground truth (a name, an obstacles JSON or an ARENA file).
     #[arg(long)]
     pub world: Option<String>,
+    /// Publish the run on ROS 2 (and record it).
+    #[cfg(feature = "ros2")]
+    #[command(flatten)]
+    pub ros2: super::ros2::SlamRos2,
 }
 
 /// Everything loaded from the settings before the port is opened (so bad flags fail first).
@@ -211,7 +215,8 @@ impl SlamSettings {
     }
 }
 
-/// A flag raised by Ctrl-C (SIGINT), through tokio's signal handling on a small thread.
+/// A flag raised by Ctrl-C (SIGINT) or SIGTERM, through tokio's signal handling on a small
+/// thread.
 pub fn interrupt_flag() -> Arc<AtomicBool> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
@@ -221,9 +226,15 @@ pub fn interrupt_flag() -> Arc<AtomicBool> {
             .build()
         {
             rt.block_on(async {
-                if tokio::signal::ctrl_c().await.is_ok() {
-                    f.store(true, Ordering::SeqCst);
+                use tokio::signal::unix::{signal, SignalKind};
+                let Ok(mut term) = signal(SignalKind::terminate()) else {
+                    return;
+                };
+                tokio::select! {
+                    r = tokio::signal::ctrl_c() => if r.is_err() { return },
+                    _ = term.recv() => {}
                 }
+                f.store(true, Ordering::SeqCst);
             });
         }
     });
@@ -236,19 +247,32 @@ pub fn drive<T: Transport>(
     prepared: &Prepared,
     interrupt: &AtomicBool,
 ) -> anyhow::Result<RunRecord> {
+    drive_observed(client, prepared, interrupt, |_| {})
+}
+
+/// [`drive`], showing every step to `on_step` too.
+pub fn drive_observed<T: Transport>(
+    client: &mut Client<T>,
+    prepared: &Prepared,
+    interrupt: &AtomicBool,
+    mut on_step: impl FnMut(&StepView<'_>),
+) -> anyhow::Result<RunRecord> {
     let bar = ProgressBar::new(prepared.plan.steps.len() as u64);
     if let Ok(style) =
         ProgressStyle::with_template("{spinner} slam {bar:40} {pos}/{len} steps {elapsed}")
     {
         bar.set_style(style);
     }
-    let record = controller::run(
+    let record = controller::run_observed(
         client,
         &prepared.plan,
         &prepared.model,
         &prepared.config,
         interrupt,
-        |n, _| bar.set_position(n as u64),
+        |view| {
+            bar.set_position(view.step as u64);
+            on_step(view);
+        },
     )?;
     bar.finish_and_clear();
     Ok(record)
@@ -310,8 +334,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         prepared.config.seed
     );
     let interrupt = interrupt_flag();
+    #[cfg(feature = "ros2")]
+    let mut live = args.ros2.start(args.world.as_deref())?;
     let mut client = args.connection.connect()?;
+    #[cfg(feature = "ros2")]
+    let record = drive_observed(&mut client, &prepared, &interrupt, |v| {
+        if let Some(live) = &mut live {
+            live.step(v);
+        }
+    })?;
+    #[cfg(not(feature = "ros2"))]
     let record = drive(&mut client, &prepared, &interrupt)?;
+    #[cfg(feature = "ros2")]
+    if let Some(live) = live {
+        live.finish()?;
+    }
     // The truth file grows while the emulator runs: read it again now, and save the run
     // without it if it has gone bad meanwhile.
     let truth = match (&args.truth, &args.world) {

@@ -190,6 +190,16 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
+    /// What an observer sees after `step` (its row is the last one recorded).
+    fn view(&self, step: usize) -> Option<StepView<'_>> {
+        self.record_rows.last().map(|row| StepView {
+            step,
+            steps: self.plan.steps.len(),
+            row,
+            filter: &self.slam,
+        })
+    }
+
     fn snapshot(&mut self, d: StepData<'_>) {
         let step = d.step;
         let mean = self.slam.mean_pose();
@@ -340,6 +350,19 @@ pub fn make_filter(
         .map_err(|e| ControllerError::Filter(e.to_string()))
 }
 
+/// What an observer of [`run_observed`] sees after each step.
+#[derive(Debug)]
+pub struct StepView<'a> {
+    /// The step just done (0 = the start, before any move).
+    pub step: usize,
+    /// Steps in the plan.
+    pub steps: usize,
+    /// Its trajectory row (encoders, mean pose, measurement).
+    pub row: &'a TrajectoryRow,
+    /// The filter after the step (particles, maps).
+    pub filter: &'a FastSlam<SlipDrive>,
+}
+
 /// Drives the robot through `plan`; `progress(step, steps)` is called after every step. Returns
 /// the record whatever happened on the way (its `error` says how the run ended), after sending
 /// D,0,0; an `Err` only when the filter cannot be configured, before anything is sent.
@@ -350,6 +373,21 @@ pub fn run<T: Transport>(
     cfg: &ControllerConfig,
     interrupt: &AtomicBool,
     mut progress: impl FnMut(usize, usize),
+) -> Result<RunRecord, ControllerError> {
+    run_observed(robot, plan, model, cfg, interrupt, |v| {
+        progress(v.step, v.steps)
+    })
+}
+
+/// [`run`] with the whole state shown to `observe` after every step (for live views such as
+/// `khepera slam --ros2`).
+pub fn run_observed<T: Transport>(
+    robot: &mut Client<T>,
+    plan: &Plan,
+    model: &SensorModel,
+    cfg: &ControllerConfig,
+    interrupt: &AtomicBool,
+    mut observe: impl FnMut(&StepView<'_>),
 ) -> Result<RunRecord, ControllerError> {
     let slam = make_filter(model, cfg)?;
     let mut run = Run {
@@ -363,7 +401,7 @@ pub fn run<T: Transport>(
         measurements: Vec::new(),
         resamples: 0,
     };
-    let result = drive(robot, &mut run, interrupt, &mut progress);
+    let result = drive(robot, &mut run, interrupt, &mut observe);
     let stop = robot.stop().map_err(|e| e.to_string());
     Ok(run.finish(result.err(), stop))
 }
@@ -372,7 +410,7 @@ fn drive<T: Transport>(
     robot: &mut Client<T>,
     run: &mut Run<'_>,
     interrupt: &AtomicBool,
-    progress: &mut impl FnMut(usize, usize),
+    observe: &mut impl FnMut(&StepView<'_>),
 ) -> Result<(), ControllerError> {
     let cfg = run.cfg;
     let mpp = cfg.units.mm_per_pulse;
@@ -394,6 +432,9 @@ fn drive<T: Transport>(
         ess: cfg.particles as f64,
         resampled: false,
     });
+    if let Some(v) = run.view(0) {
+        observe(&v);
+    }
     // Planned travel still owed to each wheel, mm (carries the rounding to pulses forward).
     let mut owed = (0.0f64, 0.0f64);
     let steps = run.plan.steps.clone();
@@ -518,7 +559,9 @@ fn drive<T: Transport>(
             ess: info.0,
             resampled: info.1,
         });
-        progress(n, steps.len());
+        if let Some(v) = run.view(n) {
+            observe(&v);
+        }
     }
     Ok(())
 }
