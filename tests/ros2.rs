@@ -334,3 +334,55 @@ fn slam_ros2_records_pose_particles_landmarks_and_the_world_as_a_decodable_bag()
     assert_eq!(m["counts"]["/k1/tf"].as_u64(), Some(steps), "{m}");
     assert_eq!(m["counts"]["/k1/slam/obstacles"].as_u64(), Some(1), "{m}");
 }
+
+#[test]
+fn over_tcp_and_replayed_from_its_session_log_the_node_publishes_the_same_odometry() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port();
+    let emu = Emulator::start(Options {
+        extra: vec!["--tcp".into(), port.to_string()],
+        ..Options::default()
+    });
+    let d = domain(4);
+    let log = emu.dir().join("session.log");
+    let live = emu.dir().join("live.mcap");
+    let replayed = emu.dir().join("replayed.mcap");
+    let run = |port: &str, extra: &[&std::ffi::OsStr]| {
+        Command::new(khepera_binary())
+            .args(["ros2", "--port", port, "--rate", "20"])
+            .args(extra)
+            .env("ROS_DOMAIN_ID", &d)
+            .output()
+            .expect("run khepera ros2")
+    };
+    let out = run(
+        &format!("tcp:127.0.0.1:{port}"),
+        &[
+            "--duration".as_ref(),
+            "1.5".as_ref(),
+            "--log".as_ref(),
+            log.as_os_str(),
+            "--record".as_ref(),
+            live.as_os_str(),
+        ],
+    );
+    assert!(out.status.success(), "{out:?}");
+    // The replay runs the same schedule until the log ends (where the live run sent D,0,0).
+    let out = run(
+        &format!("replay:{}", log.display()),
+        &["--record".as_ref(), replayed.as_os_str()],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("replay diverged"),
+        "{stderr}"
+    );
+    let a = interop(&d, &["mcap", live.to_str().expect("utf-8")]);
+    let b = interop(&d, &["mcap", replayed.to_str().expect("utf-8")]);
+    let odom = |m: &Value| m["counts"]["/odom"].as_u64().unwrap_or(0);
+    assert!(odom(&a) > 10, "{a}");
+    assert_eq!(odom(&a), odom(&b), "live {a}\nreplayed {b}");
+    assert_eq!(a["counts"]["/scan"], b["counts"]["/scan"]);
+}

@@ -75,6 +75,9 @@ pub struct DriverStats {
     pub errors: u64,
     /// The last failure.
     pub last_error: Option<String>,
+    /// For each `D` sent for a `cmd_vel`: ms from the writer's source timestamp to the robot's
+    /// acknowledgement (the first 10 000).
+    pub command_latency_ms: Vec<f64>,
 }
 
 impl DriverStats {
@@ -86,10 +89,22 @@ impl DriverStats {
         }
     }
 
+    /// Median and largest `cmd_vel` → `D` acknowledged latency, ms.
+    pub fn command_latency(&self) -> Option<(f64, f64)> {
+        let mut v = self.command_latency_ms.clone();
+        v.sort_by(f64::total_cmp);
+        Some((*v.get(v.len() / 2)?, *v.last()?))
+    }
+
     /// The one-line summary: rates and counts.
     pub fn summary(&self) -> String {
+        let latency = self
+            .command_latency()
+            .map_or(String::new(), |(median, max)| {
+                format!("; cmd_vel → D acknowledged: median {median:.1} ms, max {max:.1} ms")
+            });
         format!(
-            "{:.1} s: odom {:.1} Hz, proximity {:.1} Hz, ambient {:.1} Hz; {} cmd_vel, {} D sent, {} clamped, {} watchdog stop(s), {} link error(s)",
+            "{:.1} s: odom {:.1} Hz, proximity {:.1} Hz, ambient {:.1} Hz; {} cmd_vel, {} D sent, {} clamped, {} watchdog stop(s), {} link error(s){latency}",
             self.seconds,
             self.rate(self.odom),
             self.rate(self.proximity),
@@ -285,11 +300,11 @@ impl<T: Transport> Driver<'_, T> {
     /// stops the robot when none came within the watchdog's time.
     fn commands(&mut self) -> Result<()> {
         let mut latest = None;
-        while let Ok(Some((twist, _))) = self.topics.cmd_vel.take() {
+        while let Ok(Some((twist, info))) = self.topics.cmd_vel.take() {
             self.stats.commands += 1;
-            latest = Some(twist);
+            latest = Some((twist, info.source_timestamp().map(|t| t.to_nanos())));
         }
-        if let Some(twist) = latest {
+        if let Some((twist, sent_ns)) = latest {
             self.last_command = Some(Instant::now());
             let w = self.cfg.drive.wheels(twist.linear.x, twist.angular.z);
             if w.clamped {
@@ -303,8 +318,18 @@ impl<T: Transport> Driver<'_, T> {
                     w.right
                 );
             }
-            if (w.left, w.right) != self.wheels {
-                self.set_speed(w.left, w.right)?;
+            if (w.left, w.right) != self.wheels && self.set_speed(w.left, w.right)? {
+                if let Some(sent) = sent_ns {
+                    let ms = (Time::now().nanos() as i64 - sent) as f64 / 1e6;
+                    log::info!(
+                        "cmd_vel → D,{},{} acknowledged {ms:.1} ms after it was published",
+                        w.left,
+                        w.right
+                    );
+                    if self.stats.command_latency_ms.len() < 10_000 {
+                        self.stats.command_latency_ms.push(ms);
+                    }
+                }
             }
         } else if self.wheels != (0, 0)
             && self
@@ -321,13 +346,15 @@ impl<T: Transport> Driver<'_, T> {
         Ok(())
     }
 
-    fn set_speed(&mut self, left: i32, right: i32) -> Result<()> {
+    /// Sends `D`; true when the robot acknowledged it.
+    fn set_speed(&mut self, left: i32, right: i32) -> Result<bool> {
         let r = self.client.set_speed(left, right);
-        if self.check("D", r)?.is_some() {
+        let done = self.check("D", r)?.is_some();
+        if done {
             self.wheels = (left, right);
             self.stats.speed_commands += 1;
         }
-        Ok(())
+        Ok(done)
     }
 
     fn diagnose(&mut self, level: u8, message: &str) -> Result<()> {

@@ -170,7 +170,7 @@ pub fn scan(
                 let (x, y) = (sx + d * dir.cos(), sy + d * dir.sin());
                 let r = x.hypot(y) as f32;
                 let b = bin(y.atan2(x));
-                if !(ranges[b] <= r) {
+                if ranges[b].is_nan() || ranges[b] > r {
                     ranges[b] = r;
                 }
             }
