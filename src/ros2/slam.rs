@@ -240,7 +240,7 @@ impl SlamPublisher {
                 .filter
                 .particles()
                 .iter()
-                .map(|q| Pose::planar(q.pose.x / 1000.0, q.pose.y / 1000.0, q.pose.z))
+                .map(|q| Pose::planar(q.pose.x / 1000.0, q.pose.y / 1000.0, q.pose.theta))
                 .collect(),
         })?;
         let mut markers = vec![delete_all(stamp, "landmarks")];
