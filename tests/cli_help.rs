@@ -11,7 +11,8 @@ use std::process::Command;
 /// Flags that take a value but have no default because they name an input the user supplies
 /// (or an optional override whose absence is described in words, checked separately).
 const NO_DEFAULT: &[&str] = &[
-    "port", "table", "truth", "world", "log", "run", "faults", "tcp", "link", "listen",
+    "port", "table", "truth", "world", "log", "run", "faults", "tcp", "link", "listen", "record",
+    "duration",
 ];
 
 /// The subcommands that run a SLAM filter and so must take the shared filter flags.

@@ -80,6 +80,25 @@ impl Default for RobotUnits {
     }
 }
 
+/// What an `N` proximity reading means physically: the white-paper response, (distance mm,
+/// reading), the RoadNarrows table taken from the manual's figures (spec 4.3), saturating at 1023
+/// below 8 mm. Its far end (80 at 100 mm) is the residual of a lit room. The emulator simulates
+/// it; the ROS 2 node inverts it into ranges.
+pub const PROXIMITY_RESPONSE: [(f64, f64); 12] = [
+    (0.0, 1023.0),
+    (8.0, 1023.0),
+    (10.0, 1000.0),
+    (20.0, 450.0),
+    (30.0, 275.0),
+    (40.0, 190.0),
+    (50.0, 150.0),
+    (60.0, 125.0),
+    (70.0, 110.0),
+    (80.0, 100.0),
+    (90.0, 90.0),
+    (100.0, 80.0),
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;

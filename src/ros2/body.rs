@@ -6,6 +6,7 @@
 //! −45, −90, 180, 180°. The range model inverts the white-paper response curve (spec 4.3, the
 //! one the emulator simulates), rescaled to the robot's residual reading.
 
+use khepera_protocol::units::PROXIMITY_RESPONSE;
 use khepera_protocol::RobotUnits;
 
 /// Number of IR sensors.
@@ -41,21 +42,9 @@ pub fn wheel_angle(pulses: f64) -> f64 {
     pulses * std::f64::consts::TAU / PULSES_PER_REVOLUTION
 }
 
-/// The white-paper response (distance from the sensor mm, reading) of spec 4.3, saturating at
-/// 1023 below 8 mm, 80 (a lit room's residual) at 100 mm.
-const RESPONSE: [(f64, f64); 11] = [
-    (8.0, 1023.0),
-    (10.0, 1000.0),
-    (20.0, 450.0),
-    (30.0, 275.0),
-    (40.0, 190.0),
-    (50.0, 150.0),
-    (60.0, 125.0),
-    (70.0, 110.0),
-    (80.0, 100.0),
-    (90.0, 90.0),
-    (100.0, 80.0),
-];
+/// The white-paper response (distance from the sensor mm, reading) of spec 4.3, from its
+/// saturation point (8 mm, 1023) on.
+const RESPONSE: &[(f64, f64)] = PROXIMITY_RESPONSE.split_at(1).1;
 
 /// Proximity reading → range along the sensor's axis.
 #[derive(Debug, Clone, Copy, PartialEq)]

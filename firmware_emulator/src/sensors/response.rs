@@ -1,22 +1,9 @@
 //! Response curves: distance → reading, piecewise linear through documented points.
 
-/// White-paper proximity response, (distance mm, reading): the RoadNarrows table taken from the
-/// manual's figures (spec 4.3), saturating at 1023 below 8 mm. Its far end (80 at 100 mm) is the
-/// residual of a lit room; [`proximity_curve`] rescales it to the model's own residual.
-pub const PROXIMITY_POINTS: [(f64, f64); 12] = [
-    (0.0, 1023.0),
-    (8.0, 1023.0),
-    (10.0, 1000.0),
-    (20.0, 450.0),
-    (30.0, 275.0),
-    (40.0, 190.0),
-    (50.0, 150.0),
-    (60.0, 125.0),
-    (70.0, 110.0),
-    (80.0, 100.0),
-    (90.0, 90.0),
-    (100.0, 80.0),
-];
+/// White-paper proximity response, (distance mm, reading): [`khepera_protocol::units::PROXIMITY_RESPONSE`]
+/// (spec 4.3), saturating at 1023 below 8 mm. Its far end (80 at 100 mm) is the residual of a lit
+/// room; [`proximity_curve`] rescales it to the model's own residual.
+pub use khepera_protocol::units::PROXIMITY_RESPONSE as PROXIMITY_POINTS;
 
 /// Ambient response to a lamp straight ahead, (distance mm, reading): the RoadNarrows table
 /// (spec 4.3, a 50 W lamp), extended linearly to 10 at 10 mm and to 500 (dark) at 1.5 m.
