@@ -1,8 +1,7 @@
 //! Response curves: distance → reading, piecewise linear through documented points.
 
-/// White-paper proximity response, (distance mm, reading): [`khepera_protocol::units::PROXIMITY_RESPONSE`]
-/// (spec 4.3), saturating at 1023 below 8 mm. Its far end (80 at 100 mm) is the residual of a lit
-/// room; [`proximity_curve`] rescales it to the model's own residual.
+// White-paper proximity response (spec 4.3), shared with the client side through the protocol
+// crate; `proximity_curve` rescales its lit-room residual (80 at 100 mm) to the model's own.
 pub use khepera_protocol::units::PROXIMITY_RESPONSE as PROXIMITY_POINTS;
 
 /// Ambient response to a lamp straight ahead, (distance mm, reading): the RoadNarrows table
