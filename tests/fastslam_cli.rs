@@ -6,8 +6,16 @@ use assert_cmd::Command;
 fn json_outputs_carry_the_contract_keys() {
     let out_dir = std::env::temp_dir().join(format!("khepera-fastslam-cli-{}", std::process::id()));
     let out = out_dir.to_string_lossy().to_string();
-    let sim_keys: &[&str] = &["pose_rmse_m", "landmark_rmse_m", "nees_mean", "wall_time_s"];
-    let cases: [(&[&str], &[&str]); 3] = [
+    let sim_keys: &[&str] = &[
+        "pose_rmse_m",
+        "landmark_rmse_m",
+        "nees_mean",
+        "landmark_nees_mean",
+        "false_landmarks",
+        "landmarks_found",
+        "wall_time_s",
+    ];
+    let cases: [(&[&str], &[&str]); 5] = [
         (
             &["synthetic", "--runs", "2", "--seed", "3"],
             &[
@@ -19,7 +27,30 @@ fn json_outputs_carry_the_contract_keys() {
             ],
         ),
         (
+            &[
+                "synthetic",
+                "--runs",
+                "2",
+                "--sensor-noise",
+                "matched",
+                "--association",
+                "ml-greedy",
+            ],
+            &["position_mse_ratio", "orientation_mse_ratio"],
+        ),
+        (
             &["dataset", "python-robotics", "--particles", "10"],
+            sim_keys,
+        ),
+        (
+            &[
+                "dataset",
+                "indoor",
+                "--particles",
+                "5",
+                "--association",
+                "sampled",
+            ],
             sim_keys,
         ),
         (
@@ -56,8 +87,10 @@ fn json_outputs_carry_the_contract_keys() {
 
 #[test]
 fn bad_arguments_fail_with_one_message() {
-    let cases: [&[&str]; 3] = [
+    let cases: [&[&str]; 5] = [
         &["synthetic", "--runs", "0"],
+        &["synthetic", "--sensor-noise", "exact"],
+        &["dataset", "victoria-park", "--association", "known"],
         &["dataset", "bailey", "--data", "/nonexistent/dir"],
         &["dataset", "python-robotics", "--resample", "sometimes"],
     ];

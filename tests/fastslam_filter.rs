@@ -235,17 +235,18 @@ fn khepera_like_run_maps_its_landmarks() {
         noise_per_mm: 0.03,
         noise_floor_mm: 0.05,
     };
-    let sensor = RangeBearing::from_std(2.0, 3f64.to_radians());
+    let sensor =
+        RangeBearing::from_std(2.0, 3f64.to_radians()).with_field_of_view(PerceptualRange {
+            min_range: 10.0,
+            max_range: 70.0,
+            half_fov: 1.2,
+        });
     let half_fov = 80f64.to_radians();
     let config = Config {
         particles: 50,
         association: Association::MaximumLikelihood,
         new_landmark_likelihood: 1e-4,
-        perceptual_range: Some(PerceptualRange {
-            min_range: 10.0,
-            max_range: 70.0,
-            half_fov: 1.2,
-        }),
+        negative_evidence: true,
         keep_clouds: true,
         ..Config::default()
     };

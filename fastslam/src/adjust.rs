@@ -57,12 +57,22 @@ impl<M: MotionModel> FastSlam<M> {
     }
 }
 
-/// Checks that a sensor's covariance is positive definite.
+/// Checks that a sensor's covariance is positive definite and its field of view and occlusion
+/// radius are sane.
 pub(crate) fn check_sensor(sensor: &RangeBearing) -> Result<(), FastSlamError> {
     if sensor.r.cholesky().is_none() {
         return Err(FastSlamError::InvalidConfig(format!(
             "the measurement covariance R must be positive definite, got {:?}",
             sensor.r
+        )));
+    }
+    if let Some(fov) = &sensor.field_of_view {
+        fov.validate()?;
+    }
+    if !(sensor.occlusion_radius >= 0.0 && sensor.occlusion_radius.is_finite()) {
+        return Err(FastSlamError::InvalidConfig(format!(
+            "the sensor's occlusion radius must be finite and >= 0, got {}",
+            sensor.occlusion_radius
         )));
     }
     Ok(())

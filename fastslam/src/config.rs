@@ -14,16 +14,26 @@ pub enum Algorithm {
     FastSlam2,
 }
 
-/// How observations are matched to landmarks.
+/// How observations are matched to landmarks (see the `association` module's documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Association {
     /// The observation carries the landmark's id (simulators).
     Known,
-    /// Per particle, the most likely landmark, or a new one when no likelihood beats `p0`.
+    /// Per particle, the scan's joint maximum-likelihood assignment: each landmark takes at most
+    /// one observation, the pairings must be jointly compatible, a new landmark costs `p0`.
     MaximumLikelihood,
+    /// Per particle, the correspondences drawn from their likelihoods (data association
+    /// sampling) with mutual exclusion and joint compatibility, so particles carry different
+    /// hypotheses and resampling chooses between them.
+    Sampled,
+    /// The report's algorithm: per observation, the most likely gated landmark, or a new one
+    /// when no likelihood beats `p0`; two observations of a scan may take the same landmark.
+    GreedyMaximumLikelihood,
 }
 
-/// The region in which a landmark should have been seen: used to decrement existence counters.
+/// The region in which the sensor sees landmarks (a parameter of the observation model,
+/// [`RangeBearing::field_of_view`](super::RangeBearing::field_of_view)): landmarks inside it that
+/// a scan does not observe are missed (tentative landmarks, negative evidence).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PerceptualRange {
     /// Landmarks nearer than this are not expected to be seen.
@@ -38,6 +48,22 @@ impl PerceptualRange {
     /// Whether a landmark with predicted `(range, bearing)` should have been observed.
     pub fn contains(&self, range: f64, bearing: f64) -> bool {
         range >= self.min_range && range <= self.max_range && bearing.abs() <= self.half_fov
+    }
+
+    /// Checks the values; the error names the problem.
+    pub fn validate(&self) -> Result<(), FastSlamError> {
+        let ordered = self.max_range.partial_cmp(&self.min_range);
+        if !matches!(
+            ordered,
+            Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
+        ) || self.half_fov.is_nan()
+            || self.half_fov < 0.0
+        {
+            return Err(FastSlamError::InvalidConfig(
+                "field of view: need min_range <= max_range and half_fov >= 0".into(),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -58,9 +84,23 @@ pub struct Config {
     pub gate_chi2: f64,
     /// When to resample.
     pub resample: ResampleMode,
-    /// Negative evidence: when set, a landmark inside this range but not observed in an update
-    /// loses one count and is removed below zero. `None` disables removal.
-    pub perceptual_range: Option<PerceptualRange>,
+    /// Negative evidence: a confirmed landmark inside the sensor's field of view, not occluded
+    /// and not observed by an update, loses one existence count and is removed below zero
+    /// (needs [`RangeBearing::field_of_view`](super::RangeBearing::field_of_view)).
+    pub negative_evidence: bool,
+    /// Tentative landmarks: a new landmark is tentative until observed this many times, and a
+    /// tentative landmark missed once inside the sensor's field of view is removed. 1 confirms
+    /// every landmark at birth; values above 1 need a field of view.
+    pub confirm_after: u32,
+    /// Joint and sampled association: the most search nodes per particle and scan (the best
+    /// assignment found within them is used; the first one is the greedy assignment with mutual
+    /// exclusion).
+    pub association_budget: usize,
+    /// FastSLAM 2.0 predicts the mean and accumulates the motion's covariance for the next
+    /// update's proposal; once the accumulated heading standard deviation exceeds this (rad),
+    /// the motion is sampled instead, so that particles keep distinct poses (and distinct
+    /// association hypotheses) through long stretches without updates. ∞ never samples.
+    pub max_pending_heading_std: f64,
     /// Keep every update's particle cloud (poses and weights) for plotting.
     pub keep_clouds: bool,
 }
@@ -74,7 +114,10 @@ impl Default for Config {
             new_landmark_likelihood: 1e-3,
             gate_chi2: 25.0,
             resample: ResampleMode::EffectiveBelow(0.75),
-            perceptual_range: None,
+            negative_evidence: false,
+            confirm_after: 1,
+            association_budget: 256,
+            max_pending_heading_std: f64::INFINITY,
             keep_clouds: false,
         }
     }
@@ -101,16 +144,14 @@ impl Config {
                 return bad("the effective-sample-size fraction must be in 0..=1");
             }
         }
-        if let Some(p) = self.perceptual_range {
-            let ordered = p.max_range.partial_cmp(&p.min_range);
-            if !matches!(
-                ordered,
-                Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
-            ) || p.half_fov.is_nan()
-                || p.half_fov < 0.0
-            {
-                return bad("perceptual range: need min_range <= max_range and half_fov >= 0");
-            }
+        if self.confirm_after == 0 {
+            return bad("confirm_after must be at least 1");
+        }
+        if self.association_budget == 0 {
+            return bad("association_budget must be at least 1");
+        }
+        if self.max_pending_heading_std.is_nan() || self.max_pending_heading_std <= 0.0 {
+            return bad("max_pending_heading_std must be positive (∞ never samples)");
         }
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! Estimates read off the particle set.
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix2, Matrix3, Vector2};
 
 use super::filter::{FastSlam, Particle};
 use super::geometry::{circular_mean, pose_error};
@@ -32,6 +32,54 @@ impl<M: MotionModel> FastSlam<M> {
             let e = pose_error(&p.pose, &mean);
             acc + (e * e.transpose() + p.pending_pose_covariance()) * p.log_weight.exp()
         })
+    }
+
+    /// The estimate of one landmark across the particles, as a Gaussian mixture collapsed to its
+    /// mean and covariance (each particle's landmark covariance plus the spread of the means):
+    /// in each particle the landmark `id` when given (known association), else the one nearest
+    /// to `at` in its own Mahalanobis distance, within the filter's gate. `None` when no particle
+    /// has one.
+    pub fn landmark_estimate(
+        &self,
+        at: &Vector2<f64>,
+        id: Option<usize>,
+    ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+        let gate = self.config().gate_chi2;
+        let mut found: Vec<(f64, Landmark)> = Vec::new();
+        for p in self.particles() {
+            let lm = match id {
+                Some(id) => p.map.get(id).copied(),
+                None => {
+                    let mut best: Option<(f64, Landmark)> = None;
+                    p.map.visit_near(
+                        at,
+                        |max_var| gate * max_var,
+                        |_, lm| {
+                            let d = lm.mean - at;
+                            let d2 = lm
+                                .cov
+                                .try_inverse()
+                                .map_or(f64::INFINITY, |inv| (d.transpose() * inv * d)[(0, 0)]);
+                            if d2 <= gate && best.is_none_or(|b| d2 < b.0) {
+                                best = Some((d2, *lm));
+                            }
+                        },
+                    );
+                    best.map(|b| b.1)
+                }
+            };
+            found.extend(lm.map(|l| (p.log_weight.exp(), l)));
+        }
+        let total: f64 = found.iter().map(|f| f.0).sum();
+        if found.is_empty() || total.is_nan() || total <= 0.0 {
+            return None;
+        }
+        let mean = found.iter().map(|(w, l)| l.mean * *w).sum::<Vector2<f64>>() / total;
+        let cov = found.iter().fold(Matrix2::zeros(), |acc, (w, l)| {
+            let e = l.mean - mean;
+            acc + (l.cov + e * e.transpose()) * *w
+        }) / total;
+        Some((mean, cov))
     }
 
     /// Index of the particle with the largest weight (the first one on ties).

@@ -4,10 +4,11 @@ use nalgebra::{Matrix2, Matrix3, Vector2};
 use rand::Rng;
 
 use super::adjust::check_sensor;
+use super::association::{self, existence, joint, sample, Context, Decision, Plan, Scored};
 use super::config::{Algorithm, Association, Config};
 use super::geometry::{log_sum_exp, sample_gaussian3, wrap_angle};
 use super::map::{Landmark, LandmarkMap};
-use super::measurement::{Observation, Prediction, RangeBearing};
+use super::measurement::{Observation, RangeBearing};
 use super::motion::MotionModel;
 use super::pose::Pose;
 use super::resample::{effective_sample_size, systematic, ResampleMode};
@@ -55,16 +56,6 @@ pub struct StepInfo {
     pub degenerate: bool,
 }
 
-/// One candidate correspondence, scored.
-struct Scored {
-    id: usize,
-    d2: f64,
-    log_lik: f64,
-    pred: Prediction,
-    v: Vector2<f64>,
-    s_inv: Matrix2<f64>,
-}
-
 /// The outcome of matching one observation within one particle.
 enum Match {
     Existing(Scored),
@@ -82,7 +73,12 @@ pub struct FastSlam<M: MotionModel> {
     clouds: Vec<Cloud>,
     updates: usize,
     resamples: usize,
+    /// The joint-compatibility gates of 1, 2, … pairings.
+    joint_gates: Vec<f64>,
 }
+
+/// The most pairings per scan with their own joint gate (beyond, the gate grows linearly).
+const JOINT_GATES: usize = 64;
 
 impl<M: MotionModel> FastSlam<M> {
     /// A filter with every particle at `initial_pose` and an empty map.
@@ -94,6 +90,14 @@ impl<M: MotionModel> FastSlam<M> {
     ) -> Result<Self, FastSlamError> {
         config.validate()?;
         check_sensor(&sensor)?;
+        if (config.confirm_after > 1 || config.negative_evidence) && sensor.field_of_view.is_none()
+        {
+            return Err(FastSlamError::InvalidConfig(
+                "tentative landmarks (confirm_after > 1) and negative evidence need the sensor's \
+                 field of view (RangeBearing::with_field_of_view)"
+                    .into(),
+            ));
+        }
         if !initial_pose.is_finite() {
             return Err(FastSlamError::InvalidConfig(format!(
                 "initial pose {initial_pose:?} is not finite"
@@ -114,6 +118,7 @@ impl<M: MotionModel> FastSlam<M> {
             clouds: Vec::new(),
             updates: 0,
             resamples: 0,
+            joint_gates: association::joint_gates(config.gate_chi2, JOINT_GATES),
         })
     }
 
@@ -171,7 +176,8 @@ impl<M: MotionModel> FastSlam<M> {
     }
 
     /// Moves every particle by the control `u`: FastSLAM 1.0 samples the motion model; 2.0
-    /// predicts the mean and accumulates the pose covariance for its proposal.
+    /// predicts the mean and accumulates the pose covariance for its proposal, and samples it
+    /// once its heading standard deviation exceeds [`Config::max_pending_heading_std`].
     pub fn predict<R: Rng + ?Sized>(&mut self, u: &M::Control, rng: &mut R) {
         match self.config.algorithm {
             Algorithm::FastSlam1 => {
@@ -180,11 +186,16 @@ impl<M: MotionModel> FastSlam<M> {
                 }
             }
             Algorithm::FastSlam2 => {
+                let limit2 = self.config.max_pending_heading_std.powi(2);
                 for p in &mut self.particles {
                     let f = self.motion.jacobian_pose(&p.pose, u);
                     let q = self.motion.process_noise(&p.pose, u);
                     p.pose_cov = f * p.pose_cov * f.transpose() + q;
                     p.pose = self.motion.predict(&p.pose, u);
+                    if p.pose_cov[(2, 2)] > limit2 {
+                        p.pose = sample_gaussian3(&p.pose, &p.pose_cov, rng);
+                        p.pose_cov = Matrix3::zeros();
+                    }
                 }
             }
         }
@@ -229,13 +240,22 @@ impl<M: MotionModel> FastSlam<M> {
             .copied()
             .filter(Observation::is_valid)
             .collect();
+        let rules = existence::Rules {
+            confirm_after: self.config.confirm_after,
+            negative_evidence: self.config.negative_evidence,
+            occlusion_radius: self.sensor.occlusion_radius,
+        };
+        let fov = self.sensor.field_of_view.filter(|_| rules.active());
+        let observed: Vec<Vector2<f64>> = obs.iter().map(|o| o.z).collect();
         let mut particles = std::mem::take(&mut self.particles);
         for p in &mut particles {
             let seen = match self.config.algorithm {
-                Algorithm::FastSlam1 => self.update_fs1(p, &obs),
+                Algorithm::FastSlam1 => self.update_fs1(p, &obs, rng),
                 Algorithm::FastSlam2 => self.update_fs2(p, &obs, rng),
             };
-            self.negative_evidence(p, &seen);
+            if let Some(fov) = &fov {
+                existence::apply_misses(&mut p.map, &p.pose, &seen, &observed, fov, &rules);
+            }
         }
         self.particles = particles;
         self.updates += 1;
@@ -302,7 +322,8 @@ impl<M: MotionModel> FastSlam<M> {
     }
 
     /// Finds the correspondence of `o` in `p`'s map with the pose at `mean` and pose covariance
-    /// `pose_cov` (zero for FastSLAM 1.0).
+    /// `pose_cov` (zero for FastSLAM 1.0), one observation at a time: known, or the report's
+    /// greedy maximum likelihood.
     fn associate(
         &self,
         map: &LandmarkMap,
@@ -311,65 +332,59 @@ impl<M: MotionModel> FastSlam<M> {
         o: &Observation,
     ) -> Match {
         let r = o.covariance_or(&self.sensor.r);
-        let score = |id: usize, lm: &Landmark| -> Option<Scored> {
-            let pred = self.sensor.predict(mean, &lm.mean)?;
-            let v = RangeBearing::innovation(&o.z, &pred.z);
-            let s = pred.h_s * pose_cov * pred.h_s.transpose()
-                + pred.h_m * lm.cov * pred.h_m.transpose()
-                + r;
-            let det = s.determinant();
-            if det.is_nan() || det <= 0.0 || !det.is_finite() {
-                return None;
-            }
-            let s_inv = s.try_inverse()?;
-            let d2 = (v.transpose() * s_inv * v)[(0, 0)];
-            let log_lik = -0.5 * d2 - std::f64::consts::TAU.ln() - 0.5 * det.ln();
-            Some(Scored {
-                id,
-                d2,
-                log_lik,
-                pred,
-                v,
-                s_inv,
-            })
-        };
+        if self.config.association == Association::Known {
+            let Some(id) = o.id else { return Match::Skip };
+            return match map.get(id) {
+                None => Match::New,
+                Some(lm) => association::score(&self.sensor, mean, pose_cov, &r, &o.z, id, lm)
+                    .map_or(Match::Skip, Match::Existing),
+            };
+        }
+        let cx = self.context(map, mean, pose_cov);
+        association::greedy(&cx, &r, &o.z).map_or(Match::New, Match::Existing)
+    }
+
+    fn context<'a>(
+        &'a self,
+        map: &'a LandmarkMap,
+        mean: &Pose,
+        pose_cov: &Matrix3<f64>,
+    ) -> Context<'a> {
+        Context {
+            sensor: &self.sensor,
+            map,
+            mean: *mean,
+            pose_cov: *pose_cov,
+            gate: self.config.gate_chi2,
+            log_p0: self.config.new_landmark_likelihood.ln(),
+        }
+    }
+
+    /// The scan's assignment for the joint and sampled associations; `None` for the
+    /// per-observation ones (known, greedy), which the updates run observation by observation.
+    fn scan_plan<R: Rng + ?Sized>(
+        &self,
+        map: &LandmarkMap,
+        mean: &Pose,
+        pose_cov: &Matrix3<f64>,
+        obs: &[Observation],
+        rng: &mut R,
+    ) -> Option<Plan> {
+        let cx = self.context(map, mean, pose_cov);
+        let zr: Vec<(Vector2<f64>, Matrix2<f64>)> = obs
+            .iter()
+            .map(|o| (o.z, o.covariance_or(&self.sensor.r)))
+            .collect();
         match self.config.association {
-            Association::Known => {
-                let Some(id) = o.id else { return Match::Skip };
-                match map.get(id) {
-                    None => Match::New,
-                    Some(lm) => score(id, lm).map_or(Match::Skip, Match::Existing),
-                }
-            }
+            Association::Known | Association::GreedyMaximumLikelihood => None,
             Association::MaximumLikelihood => {
-                // Cheap Euclidean pre-gate: the Cartesian Mahalanobis distance is at least
-                // |m − ẑ_xy|² / λmax(total covariance), and λmax ≤ trace ≤ 2·(landmark +
-                // observation + pose traces), the factor 2 covering the pose's cross terms.
-                let zp = self.sensor.inverse(mean, &o.z);
-                let (sa, ca) = (mean.theta + o.z.y).sin_cos();
-                let jr = Matrix2::new(ca, -o.z.x * sa, sa, o.z.x * ca);
-                let obs_tr = (jr * r * jr.transpose()).trace();
-                let pose_tr =
-                    pose_cov[(0, 0)] + pose_cov[(1, 1)] + o.z.x * o.z.x * pose_cov[(2, 2)];
-                let gate = self.config.gate_chi2;
-                let mut best: Option<Scored> = None;
-                let reach2 = |max_var: f64| 2.0 * (max_var + obs_tr + pose_tr) * gate;
-                map.visit_near(&zp, reach2, |id, lm| {
-                    if (lm.mean - zp).norm_squared() > reach2(lm.cov.trace()) {
-                        return;
-                    }
-                    if let Some(c) = score(id, lm) {
-                        if c.d2 <= gate && best.as_ref().is_none_or(|b| c.log_lik > b.log_lik) {
-                            best = Some(c);
-                        }
-                    }
-                });
-                match best {
-                    Some(c) if c.log_lik >= self.config.new_landmark_likelihood.ln() => {
-                        Match::Existing(c)
-                    }
-                    _ => Match::New,
-                }
+                let cands = association::candidates(&cx, &zr);
+                let budget = self.config.association_budget;
+                Some(joint::assign(&cx, &zr, &cands, &self.joint_gates, budget))
+            }
+            Association::Sampled => {
+                let cands = association::candidates(&cx, &zr);
+                Some(sample::assign(&cx, &zr, &cands, &self.joint_gates, rng))
             }
         }
     }
@@ -413,14 +428,33 @@ impl<M: MotionModel> FastSlam<M> {
 
     fn log_p0(&self) -> f64 {
         match self.config.association {
-            Association::MaximumLikelihood => self.config.new_landmark_likelihood.ln(),
             Association::Known => 0.0,
+            _ => self.config.new_landmark_likelihood.ln(),
         }
     }
 
-    fn update_fs1(&self, p: &mut Particle, obs: &[Observation]) -> Vec<usize> {
+    fn update_fs1<R: Rng + ?Sized>(
+        &self,
+        p: &mut Particle,
+        obs: &[Observation],
+        rng: &mut R,
+    ) -> Vec<usize> {
         let mut seen = Vec::with_capacity(obs.len());
         let zero = Matrix3::zeros();
+        if let Some(plan) = self.scan_plan(&p.map, &p.pose, &zero, obs, rng) {
+            p.log_weight += plan.log_weight;
+            for (o, d) in obs.iter().zip(plan.decisions) {
+                let id = match d {
+                    Decision::Existing(id) => {
+                        self.ekf_update(&mut p.map, id, &p.pose, o);
+                        Some(id)
+                    }
+                    Decision::New => self.insert_new(&mut p.map, &p.pose, o),
+                };
+                seen.extend(id);
+            }
+            return seen;
+        }
         for o in obs {
             match self.associate(&p.map, &p.pose, &zero, o) {
                 Match::Existing(c) => {
@@ -453,22 +487,46 @@ impl<M: MotionModel> FastSlam<M> {
         let mut cov = p.pose_cov;
         let mut matched = Vec::with_capacity(obs.len());
         let mut new = Vec::new();
-        for o in obs {
-            match self.associate(&p.map, &mean, &cov, o) {
-                Match::Existing(c) => {
-                    p.log_weight += c.log_lik;
-                    let k = cov * c.pred.h_s.transpose() * c.s_inv;
-                    mean = mean + k * c.v;
-                    mean.theta = wrap_angle(mean.theta);
-                    cov = symmetric3(&((Matrix3::identity() - k * c.pred.h_s) * cov));
-                    matched.push((c.id, *o));
+        let mut proposal =
+            |mean: &mut Pose, cov: &mut Matrix3<f64>, c: &Scored, o: &Observation| {
+                (*mean, *cov) = association::condition(mean, cov, c);
+                matched.push((c.id, *o));
+            };
+        if let Some(plan) = self.scan_plan(&p.map, &mean, &cov, obs, rng) {
+            p.log_weight += plan.log_weight;
+            for (o, d) in obs.iter().zip(plan.decisions) {
+                match d {
+                    Decision::Existing(id) => {
+                        let r = o.covariance_or(&self.sensor.r);
+                        let c = p.map.get(id).and_then(|lm| {
+                            association::score(&self.sensor, &mean, &cov, &r, &o.z, id, lm)
+                        });
+                        if let Some(c) = c {
+                            proposal(&mut mean, &mut cov, &c, o);
+                        }
+                    }
+                    Decision::New => new.push(*o),
                 }
-                Match::New => {
-                    p.log_weight += self.log_p0();
-                    new.push(*o);
-                }
-                Match::Skip => {}
             }
+        } else {
+            for o in obs {
+                match self.associate(&p.map, &mean, &cov, o) {
+                    Match::Existing(c) => {
+                        p.log_weight += c.log_lik;
+                        proposal(&mut mean, &mut cov, &c, o);
+                    }
+                    Match::New => {
+                        p.log_weight += self.log_p0();
+                        new.push(*o);
+                    }
+                    Match::Skip => {}
+                }
+            }
+        }
+        if obs.is_empty() {
+            // Nothing to condition on or to initialise: the proposal is the prior, so its
+            // sampling waits, and the next scan associates with the accumulated uncertainty.
+            return Vec::new();
         }
         p.pose = sample_gaussian3(&mean, &cov, rng);
         p.pose_cov = Matrix3::zeros();
@@ -484,39 +542,6 @@ impl<M: MotionModel> FastSlam<M> {
         }
         seen
     }
-
-    /// Decrements the counters of landmarks that should have been seen but were not; removes
-    /// those that fall below zero. A spatial query of the map (subtrees out of range skipped).
-    fn negative_evidence(&self, p: &mut Particle, seen: &[usize]) {
-        let Some(range) = self.config.perceptual_range else {
-            return;
-        };
-        let mut missed = Vec::new();
-        let pos = p.pose.xy();
-        let reach2 = range.max_range * range.max_range;
-        p.map.visit_near(
-            &pos,
-            |_| reach2,
-            |id, lm| {
-                let d = lm.mean - pos;
-                if !seen.contains(&id)
-                    && range.contains(d.norm(), wrap_angle(d.y.atan2(d.x) - p.pose.theta))
-                {
-                    missed.push(id);
-                }
-            },
-        );
-        for id in missed {
-            let mut dead = false;
-            p.map.update(id, |lm| {
-                lm.count -= 1;
-                dead = lm.count < 0;
-            });
-            if dead {
-                p.map.remove(id);
-            }
-        }
-    }
 }
 
 /// The EKF update of one landmark given the measurement Jacobian, innovation and inverse
@@ -530,10 +555,6 @@ fn ekf_apply(lm: &mut Landmark, h_m: &Matrix2<f64>, v: &Vector2<f64>, q_inv: &Ma
 }
 
 fn symmetric(m: &Matrix2<f64>) -> Matrix2<f64> {
-    (m + m.transpose()) * 0.5
-}
-
-fn symmetric3(m: &Matrix3<f64>) -> Matrix3<f64> {
     (m + m.transpose()) * 0.5
 }
 

@@ -30,7 +30,7 @@ fn filter(particles: usize, algorithm: Algorithm, map: LandmarkMap) -> FastSlam<
     let still = PoseIncrement {
         std: Vector3::zeros(),
     };
-    FastSlam::with_map(still, RangeBearing { r: r() }, config, Pose::ORIGIN, map).unwrap()
+    FastSlam::with_map(still, RangeBearing::new(r()), config, Pose::ORIGIN, map).unwrap()
 }
 
 /// A map with landmark 0 at (10, 0) and covariance `cov`.

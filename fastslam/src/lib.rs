@@ -49,6 +49,7 @@ pub use nalgebra;
 pub use rand;
 
 mod adjust;
+mod association;
 mod config;
 mod error;
 mod estimate;

@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix2, Matrix2x3, Vector2};
 
+use super::config::PerceptualRange;
 use super::geometry::wrap_angle;
 use super::pose::Pose;
 
@@ -65,11 +66,19 @@ impl Observation {
     }
 }
 
-/// The range-bearing sensor at the pose's position, with measurement noise covariance `r`.
+/// The range-bearing sensor at the pose's position, with measurement noise covariance `r` and
+/// the region in which it sees landmarks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RangeBearing {
     /// Measurement noise covariance `R` over `(range, bearing)`.
     pub r: Matrix2<f64>,
+    /// Where the sensor sees landmarks: a landmark inside it that a scan does not observe is
+    /// *missed* (tentative landmarks are removed, negative evidence counts down). `None`: the
+    /// filter cannot tell a miss, so tentative landmarks stay and nothing counts down.
+    pub field_of_view: Option<PerceptualRange>,
+    /// The radius of an observed landmark as an occluder: a landmark farther away behind it (its
+    /// line of sight within this radius) is occluded, not missed. 0: nothing occludes.
+    pub occlusion_radius: f64,
 }
 
 /// The prediction of one landmark's measurement with its Jacobians.
@@ -84,10 +93,38 @@ pub struct Prediction {
 }
 
 impl RangeBearing {
+    /// A sensor with measurement covariance `r` that sees everywhere (no field of view).
+    pub fn new(r: Matrix2<f64>) -> Self {
+        Self {
+            r,
+            field_of_view: None,
+            occlusion_radius: 0.0,
+        }
+    }
+
     /// A sensor with independent range and bearing noise of the given standard deviations.
     pub fn from_std(sigma_range: f64, sigma_bearing: f64) -> Self {
+        Self::new(Matrix2::new(
+            sigma_range.powi(2),
+            0.0,
+            0.0,
+            sigma_bearing.powi(2),
+        ))
+    }
+
+    /// The same sensor seeing landmarks only inside `fov`.
+    pub fn with_field_of_view(self, fov: PerceptualRange) -> Self {
         Self {
-            r: Matrix2::new(sigma_range.powi(2), 0.0, 0.0, sigma_bearing.powi(2)),
+            field_of_view: Some(fov),
+            ..self
+        }
+    }
+
+    /// The same sensor with observed landmarks occluding those behind them within `radius`.
+    pub fn with_occlusion_radius(self, radius: f64) -> Self {
+        Self {
+            occlusion_radius: radius,
+            ..self
         }
     }
 

@@ -86,9 +86,7 @@ fn noise_can_change_between_steps() {
     f.motion_mut().sigma_v = 0.5;
     f.predict(&U, &mut rng);
     assert!(f.pose_covariance()[(0, 0)] > 1e-4);
-    let singular = RangeBearing {
-        r: Matrix2::new(1.0, 0.0, 0.0, 0.0),
-    };
+    let singular = RangeBearing::new(Matrix2::new(1.0, 0.0, 0.0, 0.0));
     assert!(f.set_sensor(singular).is_err());
     f.set_sensor(RangeBearing::from_std(2.0, 0.2)).unwrap();
     assert!((f.sensor().r[(0, 0)] - 4.0).abs() < 1e-12);

@@ -79,24 +79,19 @@ fn ml_association_matches_or_creates_per_p0() {
 
 #[test]
 fn existence_counters_remove_unseen_landmarks() {
-    let mut config = Config {
+    let config = Config {
         particles: 1,
         association: Association::MaximumLikelihood,
         resample: ResampleMode::Never,
+        negative_evidence: true,
         ..Config::default()
     };
-    config.perceptual_range = Some(PerceptualRange {
+    let sensor = RangeBearing::from_std(0.1, 0.01).with_field_of_view(PerceptualRange {
         min_range: 0.0,
         max_range: 15.0,
         half_fov: 1.0,
     });
-    let mut f = FastSlam::new(
-        still(),
-        RangeBearing::from_std(0.1, 0.01),
-        config,
-        Pose::ORIGIN,
-    )
-    .unwrap();
+    let mut f = FastSlam::new(still(), sensor, config, Pose::ORIGIN).unwrap();
     let mut rng = StdRng::seed_from_u64(0);
     // Seen twice (count 2), then one landmark outside the range (20 m) is never decremented.
     f.update(
@@ -146,8 +141,6 @@ fn bad_configurations_are_rejected() {
     for c in cases {
         assert!(FastSlam::new(still(), r, c, Pose::ORIGIN).is_err(), "{c:?}");
     }
-    let singular = RangeBearing {
-        r: nalgebra::Matrix2::zeros(),
-    };
+    let singular = RangeBearing::new(nalgebra::Matrix2::zeros());
     assert!(FastSlam::new(still(), singular, Config::default(), Pose::ORIGIN).is_err());
 }

@@ -18,7 +18,7 @@ use super::slam::{interrupt_flag, ModelArg, ModelArgs, SlamSettings, ASSOCIATION
         .default_values(["always", "never", "neff:0.5"])
         .help("Resampling modes to compare, comma-separated: each `always`, `never` or `neff:F`")),
     mut_arg("seed", |a| a.help("The first seed: run k of a configuration uses filter seed = emulator seed = seed + k")),
-    mut_arg("association", |a| a.help(ASSOCIATION_HELP))
+    mut_arg("association", |a| a.help(ASSOCIATION_HELP).default_value("ml-greedy"))
 )]
 pub struct Args {
     /// Output directory: one folder per run and results.md.
@@ -143,8 +143,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .algorithm
         .to_possible_value()
         .map_or_else(String::new, |v| v.get_name().to_string());
+    let association = args
+        .filter
+        .association
+        .to_possible_value()
+        .map_or_else(String::new, |v| v.get_name().to_string());
     let note = format!(
-        "Means over {} seeds (filter seed = emulator seed = {first_seed}..={}), {} particles, {algorithm}, slip {}, p0 {}, wheel noise {}/mm, negative evidence {}, own covariance {}, {r}, emulator odometry error {}.\n\n",
+        "Means over {} seeds (filter seed = emulator seed = {first_seed}..={}), {} particles, {algorithm}, association {association}, slip {}, p0 {}, wheel noise {}/mm, negative evidence {}, own covariance {}, {r}, emulator odometry error {}.\n\n",
         args.seeds,
         first_seed.saturating_add(args.seeds - 1),
         args.filter.particles_or(50)?,

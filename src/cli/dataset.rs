@@ -1,4 +1,5 @@
-//! `khepera dataset <victoria-park|bailey|python-robotics>`: FastSLAM on the public benchmarks.
+//! `khepera dataset <victoria-park|bailey|python-robotics|indoor>`: FastSLAM on the public
+//! benchmarks and the simulated indoor run.
 
 use std::path::{Path, PathBuf};
 
@@ -6,7 +7,7 @@ use clap::{Args as ClapArgs, Subcommand};
 
 use super::filter::FilterArgs;
 use khepera::experiments::{
-    bailey, plot_sim, python_robotics, victoria_park, FilterOptions, SimReport,
+    bailey, indoor, plot_sim, python_robotics, victoria_park, FilterOptions, SimReport,
 };
 use khepera::fastslam::{Association, RangeBearing, ResampleMode, Unicycle};
 
@@ -95,6 +96,21 @@ pub enum Dataset {
     PythonRobotics(PythonRoboticsArgs),
     /// Any landmark data set given as CSV files (odometry, sightings, optional truth).
     Csv(super::dataset_csv::CsvArgs),
+    /// A simulated indoor run: a room of posts, a corridor with ≈ 45 s without a landmark in
+    /// view, back to the room; biased odometry (no data files).
+    Indoor(IndoorArgs),
+}
+
+/// `khepera dataset indoor`.
+#[derive(Debug, ClapArgs)]
+#[command(mut_arg("particles", |a| a.default_value("100")))]
+pub struct IndoorArgs {
+    /// Filter options.
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// Output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// `khepera dataset victoria-park`.
@@ -102,7 +118,7 @@ pub enum Dataset {
 #[command(
     mut_arg("particles", |a| a.default_value("100")),
     mut_arg("resample", |a| a.default_value("neff:0.75")),
-    mut_arg("association", |a| a.help("Data association (the trees carry no ids: ml only)"))
+    mut_arg("association", |a| a.help("Data association (the trees carry no ids: ml, sampled or ml-greedy)"))
 )]
 pub struct VictoriaParkArgs {
     /// Directory with inputs.dat, measurements.dat, gps.dat [default: data/victoria-park in the
@@ -216,12 +232,17 @@ fn print_sim(r: &SimReport, json: bool, out: &Path, extra: &str) -> anyhow::Resu
         r.pose_rmse_m, r.dead_reckoning_rmse_m
     );
     println!(
-        "  landmark RMSE   {:.3} m ({} landmarks mapped, {} true)",
-        r.landmark_rmse_m, r.landmarks, r.true_landmarks
+        "  landmark RMSE   {:.3} m ({} landmarks mapped, {} of {} true ones found, {} false, {} tentative)",
+        r.landmark_rmse_m,
+        r.landmarks,
+        r.landmarks_found,
+        r.true_landmarks,
+        r.false_landmarks,
+        r.tentative_landmarks
     );
     println!(
-        "  position NEES   {:.2} (mean, 2 dof: ≈ 2 when consistent)",
-        r.nees_mean
+        "  NEES            position {:.2}, landmarks {:.2} (means, 2 dof: ≈ 2 when consistent)",
+        r.nees_mean, r.landmark_nees_mean
     );
     println!("  filter time     {:.3} s", r.wall_time_s);
     println!("  plots in        {}", out.display());
@@ -252,6 +273,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let sensor = RangeBearing::from_std(a.sigma_range, a.sigma_bearing);
             let trace = python_robotics::run_with(&opts, motion, sensor)?;
             let out = a.output.out_dir("python-robotics");
+            plot_sim(&trace, &out)?;
+            print_sim(&trace.report, a.output.json, &out, "")
+        }
+        Dataset::Indoor(a) => {
+            let opts = options(&a.filter, 100, 0.5, a.filter.association.association())?;
+            let trace = indoor::run(&opts)?;
+            let out = a.output.out_dir("indoor");
             plot_sim(&trace, &out)?;
             print_sim(&trace.report, a.output.json, &out, "")
         }
@@ -306,8 +334,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 return Ok(());
             }
             println!(
-                "victoria-park: {} with {} particles, ML association, seed {}",
-                r.algorithm, r.particles, r.seed
+                "victoria-park: {} with {} particles, {} association, seed {}",
+                r.algorithm, r.particles, r.association, r.seed
             );
             println!(
                 "  {:.0} s of recording, {} scans, {} detections, {} resamplings",
@@ -323,8 +351,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 r.rmse_gps_antenna_fit_m, r.antenna_offset_m[0], r.antenna_offset_m[1]
             );
             println!(
-                "  landmarks       {} ({} seen at least twice)",
-                r.landmarks, r.landmarks_confirmed
+                "  landmarks       {} confirmed, {} tentative ({} seen at least twice)",
+                r.landmarks, r.tentative_landmarks, r.landmarks_confirmed
+            );
+            println!(
+                "  position NEES   {:.2} against GPS (2 dof; no landmark ground truth)",
+                r.nees_mean
             );
             println!(
                 "  filter time     {:.1} s, {:.1}× real time",

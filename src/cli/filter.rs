@@ -33,8 +33,15 @@ impl AlgorithmArg {
 pub enum AssociationArg {
     /// The landmark ids the simulator gives (data sets only).
     Known,
-    /// Maximum likelihood with a new-landmark likelihood (unknown association).
+    /// Unknown: per particle the scan's joint maximum-likelihood assignment (mutual exclusion,
+    /// joint compatibility, new-landmark likelihood p0), tentative landmarks.
     Ml,
+    /// Unknown: per particle the correspondences sampled from their likelihoods (mutual
+    /// exclusion, joint compatibility), tentative landmarks.
+    Sampled,
+    /// The report's filter: per observation the most likely landmark or a new one (no mutual
+    /// exclusion, no tentative landmarks, FastSLAM 2.0 without pose diversity).
+    MlGreedy,
 }
 
 impl AssociationArg {
@@ -43,6 +50,8 @@ impl AssociationArg {
         match self {
             AssociationArg::Known => Association::Known,
             AssociationArg::Ml => Association::MaximumLikelihood,
+            AssociationArg::Sampled => Association::Sampled,
+            AssociationArg::MlGreedy => Association::GreedyMaximumLikelihood,
         }
     }
 }
@@ -95,8 +104,10 @@ pub struct FilterArgs {
     /// times the particle count).
     #[arg(long, value_delimiter = ',', default_value = "neff:0.5")]
     pub resample: Vec<Resample>,
-    /// Data association: `known` uses the landmark ids a simulator gives, `ml` picks the most
-    /// likely landmark or a new one.
+    /// Data association: `known` uses the landmark ids a simulator gives; `ml` takes per
+    /// particle the scan's jointly most likely assignment (each landmark at most once, a new one
+    /// costs p0) with tentative landmarks; `sampled` draws it from the likelihoods; `ml-greedy` is
+    /// the report's (per observation the most likely landmark or a new one).
     #[arg(long, value_enum, default_value_t = AssociationArg::Ml)]
     pub association: AssociationArg,
     /// Seed of every random draw (printed with the results).
@@ -128,7 +139,9 @@ impl FilterArgs {
     pub fn unknown_association(&self, what: &str) -> anyhow::Result<Association> {
         match self.association {
             AssociationArg::Known => {
-                anyhow::bail!("--association known: {what} carry no landmark ids; use ml")
+                anyhow::bail!(
+                    "--association known: {what} carry no landmark ids; use ml, sampled or ml-greedy"
+                )
             }
             a => Ok(a.association()),
         }

@@ -67,11 +67,11 @@ pub struct ModelArgs {
 
 /// The help of `--association` on the Khepera, whose landmarks carry no ids.
 pub const ASSOCIATION_HELP: &str =
-    "Data association: `ml` picks the most likely landmark or a new one (the IR landmarks carry no ids, so `known` is refused)";
+    "Data association (the IR landmarks carry no ids, so `known` is refused): `ml-greedy` (the report's) picks per measurement the most likely landmark or a new one; `ml` the joint assignment with tentative landmarks; `sampled` draws it";
 
 /// The SLAM settings shared by `slam` and `demo`.
 #[derive(Debug, Clone, clap::Args)]
-#[command(mut_arg("association", |a| a.help(ASSOCIATION_HELP)))]
+#[command(mut_arg("association", |a| a.help(ASSOCIATION_HELP).default_value("ml-greedy")))]
 pub struct SlamSettings {
     /// The path: `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: fig11].
     #[arg(long)]
@@ -154,7 +154,8 @@ impl SlamSettings {
         };
         let particles = self.filter.particles_or(50)?;
         let resample = self.filter.resample_or(ResampleMode::EffectiveBelow(0.5))?;
-        self.filter
+        let association = self
+            .filter
             .unknown_association("the Khepera's IR landmarks")?;
         let m = &self.model;
         if !(m.p0 > 0.0 && m.p0.is_finite()) {
@@ -198,6 +199,7 @@ impl SlamSettings {
             noise_per_mm: m.noise_per_mm,
             negative_evidence: m.negative_evidence,
             observation_covariance: m.own_covariance,
+            association,
             measurement_std: m
                 .sigma_range_mm
                 .zip(m.sigma_bearing_deg.map(f64::to_radians)),

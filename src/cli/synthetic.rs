@@ -4,7 +4,17 @@ use clap::Args as ClapArgs;
 
 use super::dataset::{options, OutputArgs};
 use super::filter::FilterArgs;
-use khepera::experiments::synthetic;
+use khepera::experiments::synthetic::{self, SensorNoise};
+
+/// The filter's measurement model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SensorNoiseArg {
+    /// R = diag(0.5, 5·π/180) as in the report, no bias correction.
+    Report,
+    /// R and a bias correction from the generator's actual noise (uniform: its variances as R,
+    /// its mean subtracted from the measurements).
+    Matched,
+}
 
 /// Arguments of `khepera synthetic`.
 #[derive(Debug, ClapArgs)]
@@ -17,6 +27,9 @@ pub struct Args {
     /// Number of runs (seeds `seed`, `seed+1`, …); figures are means over runs.
     #[arg(long, default_value_t = 100)]
     pub runs: usize,
+    /// The filter's measurement model: the report's R, or matched to the generator's noise.
+    #[arg(long, value_enum, default_value_t = SensorNoiseArg::Report)]
+    pub sensor_noise: SensorNoiseArg,
     /// Filter options.
     #[command(flatten)]
     pub filter: FilterArgs,
@@ -29,7 +42,11 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let assoc = args.filter.association.association();
     let opts = options(&args.filter, 100, 0.75, assoc)?;
-    let (report, trace) = synthetic::run(&opts, args.runs)?;
+    let noise = match args.sensor_noise {
+        SensorNoiseArg::Report => SensorNoise::Report,
+        SensorNoiseArg::Matched => SensorNoise::Matched,
+    };
+    let (report, trace) = synthetic::run(&opts, args.runs, noise)?;
     let out = args.output.out_dir("synthetic");
     synthetic::plot(&trace, &out)?;
     if args.output.json {
@@ -38,11 +55,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let r = &report;
     println!(
-        "synthetic (report §5.1): {} runs, seeds {}..{}, {} particles",
+        "synthetic (report §5.1): {} runs, seeds {}..{}, {} particles, sensor noise {}",
         r.runs,
         r.seed,
         r.seed.wrapping_add(r.runs as u64 - 1),
-        r.particles
+        r.particles,
+        r.sensor_noise
     );
     println!("  position MSE    = mean over the 30 steps of |estimated − true position|² (estimate: weighted mean)");
     println!("  orientation MSE = mean over the 30 steps of (estimated − true heading, wrapped)², in degrees²");
@@ -62,6 +80,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!(
         "  orient. MSE dead reck.   {:>10.4}   {:.4}",
         r.orientation_mse_dead_reckoning, r.report[3]
+    );
+    println!(
+        "  MSE ratio filtered / dead reckoning: position {:.3}, orientation {:.3}",
+        r.position_mse_ratio, r.orientation_mse_ratio
     );
     println!(
         "  landmarks found {:.2} on average; exactly 3 in {}/{} runs",

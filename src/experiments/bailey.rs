@@ -5,19 +5,15 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
 
-use super::metrics::{landmark_rmse, nees2, rmse};
-use super::{
-    algorithm_name, association_name, read_text, ExperimentError, FilterOptions, SimReport,
-    SimTrace,
-};
+use super::simrun::{self, SimStep, Truth};
+use super::{read_text, ExperimentError, FilterOptions, SimTrace};
 use crate::fastslam::{
-    p0_from_gate, randn, wrap_angle, Association, Bicycle, FastSlam, MotionModel, Observation,
-    Pose, RangeBearing, SteerControl, SteerNoise,
+    p0_from_gate, randn, wrap_angle, Bicycle, FastSlam, MotionModel, PerceptualRange, Pose,
+    RangeBearing, SteerControl, SteerNoise,
 };
 
 /// The simulator parameters read from `config.ini`.
@@ -221,22 +217,9 @@ impl Scenario {
     }
 }
 
-/// One control step of the simulation.
-#[derive(Debug, Clone)]
-pub struct SimStep {
-    /// Noisy control given to the filter.
-    pub control: SteerControl,
-    /// Observations (with ids) when this step observes.
-    pub observations: Option<Vec<Observation>>,
-    /// True pose after the step.
-    pub truth: Pose,
-    /// Dead reckoning after the step.
-    pub dead_reckoning: Pose,
-}
-
 /// Simulates the vehicle along the waypoints (Bailey's `compute_steering`, `vehicle_model`,
 /// `get_observations`, `add_control_noise`, `add_observation_noise`).
-pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
+pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep<SteerControl>> {
     let p = &sc.params;
     let mut rng = StdRng::seed_from_u64(seed);
     let exact = Bicycle {
@@ -281,22 +264,14 @@ pub fn simulate(sc: &Scenario, seed: u64) -> Vec<SimStep> {
         dtsum += p.dt_controls;
         let observations = (dtsum >= p.dt_observe).then(|| {
             dtsum = 0.0;
-            let (s, c) = truth.theta.sin_cos();
-            sc.landmarks
-                .iter()
-                .enumerate()
-                .filter_map(|(id, lm)| {
-                    let d = lm - truth.xy();
-                    let visible = d.norm() < p.max_range && d.x * c + d.y * s > 0.0;
-                    visible.then(|| {
-                        Observation::with_id(
-                            d.norm() + p.sigma_r * randn(&mut rng),
-                            wrap_angle(d.y.atan2(d.x) - truth.theta + p.sigma_b * randn(&mut rng)),
-                            id,
-                        )
-                    })
-                })
-                .collect()
+            let visible = |r: f64, b: f64| r < p.max_range && b.abs() < std::f64::consts::FRAC_PI_2;
+            simrun::observe(
+                &truth,
+                &sc.landmarks,
+                visible,
+                (p.sigma_r, p.sigma_b),
+                &mut rng,
+            )
         });
         out.push(SimStep {
             control,
@@ -324,63 +299,22 @@ pub fn run(
     };
     let sensor = RangeBearing::from_std(p.sigma_r, p.sigma_b);
     let p0 = p0_from_gate(&sensor.r, 16.0);
-    let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
+    // Bailey's get_observations: within MAX_RANGE and in front (|bearing| < 90°).
+    let sensor = sensor.with_field_of_view(PerceptualRange {
+        min_range: 0.0,
+        max_range: p.max_range,
+        half_fov: std::f64::consts::FRAC_PI_2,
+    });
+    let slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x2545_f491_4f6c_dd1d);
-    let mut filter_time = Duration::ZERO;
-    let mut est = Vec::with_capacity(steps.len());
-    let mut nees = Vec::new();
-    let mut observations = 0;
-    for s in &steps {
-        let t = Instant::now();
-        slam.predict(&s.control, &mut rng);
-        if heading_known {
-            slam.override_heading(s.truth.theta);
-        }
-        if let Some(obs) = &s.observations {
-            slam.update(obs, &mut rng);
-        }
-        filter_time += t.elapsed();
-        if let Some(obs) = &s.observations {
-            observations += obs.len();
-            let m = slam.mean_pose();
-            let cov = slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned();
-            if let Some(v) = nees2(&(m.xy() - s.truth.xy()), &cov) {
-                nees.push(v);
-            }
-        }
-        est.push(slam.mean_pose());
-    }
-    let wall = filter_time.as_secs_f64();
-    let best = slam.best_map();
-    let map: Vec<(usize, Vector2<f64>)> = best.iter().map(|(id, l)| (*id, l.mean)).collect();
-    let report = SimReport {
+    let view: Vec<_> = steps
+        .iter()
+        .map(|s| s.view(heading_known.then_some(s.truth.theta)))
+        .collect();
+    let truth = Truth {
         scenario: "bailey-webmap".into(),
-        pose_rmse_m: rmse(est.iter().zip(&steps).map(|(e, s)| (e.xy(), s.truth.xy()))),
-        landmark_rmse_m: landmark_rmse(&map, &sc.landmarks, opts.association == Association::Known),
-        nees_mean: if nees.is_empty() {
-            f64::NAN
-        } else {
-            nees.iter().sum::<f64>() / nees.len() as f64
-        },
-        wall_time_s: wall,
-        dead_reckoning_rmse_m: rmse(steps.iter().map(|s| (s.dead_reckoning.xy(), s.truth.xy()))),
-        landmarks: map.len(),
-        true_landmarks: sc.landmarks.len(),
-        steps: steps.len(),
-        observations,
-        resamples: slam.counters().1,
-        seed: opts.seed,
-        particles: opts.particles,
-        algorithm: algorithm_name(opts.algorithm).into(),
-        association: association_name(opts.association).into(),
-    };
-    Ok(SimTrace {
-        report,
-        truth: steps.iter().map(|s| s.truth).collect(),
-        dead_reckoning: steps.iter().map(|s| s.dead_reckoning).collect(),
-        estimate: est,
-        map: best,
-        true_landmarks: sc.landmarks.clone(),
+        landmarks: sc.landmarks.clone(),
         waypoints: sc.waypoints.clone(),
-    })
+    };
+    Ok(simrun::run(slam, &view, truth, opts, &mut rng))
 }

@@ -33,6 +33,44 @@ pub fn landmark_rmse(
     }))
 }
 
+/// One-to-one matching of `estimates` to `truth` within `radius`: pairs `(estimate, truth)`
+/// taken greedily by increasing distance, each side used once.
+pub fn match_landmarks(
+    estimates: &[Vector2<f64>],
+    truth: &[Vector2<f64>],
+    radius: f64,
+) -> Vec<(usize, usize)> {
+    let mut cand: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, e) in estimates.iter().enumerate() {
+        for (j, t) in truth.iter().enumerate() {
+            let d = (e - t).norm();
+            if d <= radius {
+                cand.push((d, i, j));
+            }
+        }
+    }
+    cand.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut used_e, mut used_t) = (vec![false; estimates.len()], vec![false; truth.len()]);
+    let mut pairs = Vec::new();
+    for (_, i, j) in cand {
+        if !used_e[i] && !used_t[j] {
+            used_e[i] = true;
+            used_t[j] = true;
+            pairs.push((i, j));
+        }
+    }
+    pairs
+}
+
+/// The mean of `xs`, NaN when empty.
+pub fn mean_or_nan(xs: &[f64]) -> f64 {
+    if xs.is_empty() {
+        f64::NAN
+    } else {
+        xs.iter().sum::<f64>() / xs.len() as f64
+    }
+}
+
 /// Position NEES `eᵀ P⁻¹ e` of a 2-D error; `None` when `P` is not safely positive definite
 /// (e.g. all particles at one pose, or a condition number beyond 10¹²).
 pub fn nees2(e: &Vector2<f64>, p: &Matrix2<f64>) -> Option<f64> {
@@ -182,5 +220,20 @@ mod tests {
         assert!((landmark_rmse(&est, &truth, false) - 1.0).abs() < 1e-12);
         assert!((landmark_rmse(&est, &truth, true) - 9.0).abs() < 1e-12);
         assert_eq!(rmse(std::iter::empty()), 0.0);
+    }
+
+    #[test]
+    fn match_landmarks_is_one_to_one() {
+        let truth = [Vector2::new(0.0, 0.0), Vector2::new(10.0, 0.0)];
+        // Two estimates near landmark 0 (one is a duplicate), one near 1, one far from both.
+        let est = [
+            Vector2::new(0.3, 0.0),
+            Vector2::new(0.1, 0.0),
+            Vector2::new(9.5, 0.0),
+            Vector2::new(5.0, 0.0),
+        ];
+        assert_eq!(match_landmarks(&est, &truth, 1.0), vec![(1, 0), (2, 1)]);
+        assert!(match_landmarks(&est, &truth, 0.05).is_empty());
+        assert!(mean_or_nan(&[]).is_nan());
     }
 }

@@ -15,9 +15,11 @@ use crate::plot::{Color, Figure};
 
 pub mod bailey;
 pub mod csv_files;
+pub mod indoor;
 pub mod landmark_csv;
 pub mod metrics;
 pub mod python_robotics;
+pub mod simrun;
 pub mod synthetic;
 pub mod victoria_park;
 
@@ -77,17 +79,46 @@ pub struct FilterOptions {
     pub seed: u64,
 }
 
+/// Observations that confirm a tentative landmark in the scenarios (unknown association).
+pub const CONFIRM_AFTER: u32 = 2;
+
+/// FastSLAM 2.0 samples its accumulated motion beyond this heading standard deviation, rad.
+pub const PENDING_HEADING_STD: f64 = 0.1;
+
+/// Sets what goes with `config.association` in every runner (the scenarios and the Khepera
+/// controller): every association but the report's (`ml-greedy`, the old filter as it was) gets
+/// FastSLAM 2.0's pose diversity ([`PENDING_HEADING_STD`]); the unknown associations (`ml`,
+/// `sampled`) also get tentative landmarks ([`CONFIRM_AFTER`]), which need the sensor to have a
+/// field of view.
+pub fn association_rules(config: Config) -> Config {
+    let unknown = matches!(
+        config.association,
+        Association::MaximumLikelihood | Association::Sampled
+    );
+    let report = config.association == Association::GreedyMaximumLikelihood;
+    Config {
+        confirm_after: if unknown { CONFIRM_AFTER } else { 1 },
+        max_pending_heading_std: if report {
+            f64::INFINITY
+        } else {
+            PENDING_HEADING_STD
+        },
+        ..config
+    }
+}
+
 impl FilterOptions {
-    /// The engine configuration for these options with the scenario's `p0`.
+    /// The engine configuration for these options with the scenario's `p0` and the
+    /// [`association_rules`].
     pub fn config(&self, p0: f64) -> Config {
-        Config {
+        association_rules(Config {
             particles: self.particles,
             algorithm: self.algorithm,
             association: self.association,
             new_landmark_likelihood: p0,
             resample: self.resample,
             ..Config::default()
-        }
+        })
     }
 }
 
@@ -101,16 +132,27 @@ pub struct SimReport {
     /// RMSE of the best particle's landmarks against the true ones, m (known association: by
     /// id; ML: each estimate against its nearest true landmark).
     pub landmark_rmse_m: f64,
-    /// Mean position NEES (2 degrees of freedom: a consistent filter gives ≈ 2), over the steps
-    /// with an invertible particle covariance.
+    /// Mean position NEES (2 degrees of freedom: a consistent filter gives ≈ 2), over the scans
+    /// with an invertible pose covariance (particle spread plus FastSLAM 2.0's pending motion).
     pub nees_mean: f64,
+    /// Mean landmark NEES (2 dof, ≈ 2 when consistent) at the end, over the true landmarks
+    /// matched by the map, each estimate the particles' mixture (covariances plus spread).
+    pub landmark_nees_mean: f64,
     /// Wall time of the filter's predict and update calls alone (simulation and scoring
     /// excluded), s.
     pub wall_time_s: f64,
     /// RMSE of dead reckoning, m.
     pub dead_reckoning_rmse_m: f64,
-    /// Landmarks in the best particle's map.
+    /// Confirmed landmarks in the best particle's map (all of them without tentative ones).
     pub landmarks: usize,
+    /// True landmarks matched one to one by a confirmed landmark within half the smallest
+    /// distance between two true landmarks.
+    pub landmarks_found: usize,
+    /// Confirmed landmarks matched to no true landmark that way (duplicates, spurious ones, and
+    /// ones farther than that from where they belong).
+    pub false_landmarks: usize,
+    /// Tentative landmarks left in the best particle's map (not counted above).
+    pub tentative_landmarks: usize,
     /// True landmarks.
     pub true_landmarks: usize,
     /// Filter steps (controls).
@@ -125,7 +167,7 @@ pub struct SimReport {
     pub particles: usize,
     /// "fastslam1" or "fastslam2".
     pub algorithm: String,
-    /// "known" or "ml".
+    /// The `--association` value: "known", "ml", "sampled" or "ml-greedy".
     pub association: String,
 }
 
@@ -210,11 +252,13 @@ pub fn algorithm_name(a: Algorithm) -> &'static str {
     }
 }
 
-/// `"known"` / `"ml"`.
+/// The `--association` value of `a`: `"known"`, `"ml"`, `"sampled"`, `"ml-greedy"`.
 pub fn association_name(a: Association) -> &'static str {
     match a {
         Association::Known => "known",
         Association::MaximumLikelihood => "ml",
+        Association::Sampled => "sampled",
+        Association::GreedyMaximumLikelihood => "ml-greedy",
     }
 }
 

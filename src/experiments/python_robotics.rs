@@ -2,17 +2,13 @@
 //! specified in `data/python-robotics/README.md`: 500 steps of 0.1 s, 8 landmarks
 //! observed within 20 m with their ids, noisy odometry with a yaw-rate bias.
 
-use std::time::{Duration, Instant};
-
 use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
 
-use super::metrics::{landmark_rmse, nees2, rmse};
-use super::{
-    algorithm_name, association_name, ExperimentError, FilterOptions, SimReport, SimTrace,
-};
+use super::simrun::{self, Step, Truth};
+use super::{ExperimentError, FilterOptions, SimTrace};
 use crate::fastslam::{
-    randn, wrap_angle, Association, FastSlam, MotionModel, Observation, Pose, RangeBearing,
+    randn, wrap_angle, FastSlam, MotionModel, Observation, PerceptualRange, Pose, RangeBearing,
     Unicycle, VelocityControl,
 };
 
@@ -168,6 +164,15 @@ pub fn sensor() -> RangeBearing {
     RangeBearing::from_std(FILTER_SIGMA_RANGE, FILTER_SIGMA_BEARING)
 }
 
+/// The sensor's field of view: 20 m all around.
+pub fn field_of_view() -> PerceptualRange {
+    PerceptualRange {
+        min_range: 0.0,
+        max_range: MAX_RANGE,
+        half_fov: std::f64::consts::PI,
+    }
+}
+
 /// Runs the filter, with the example's motion and sensor models, over a simulated scenario and
 /// scores it.
 pub fn run(opts: &FilterOptions) -> Result<SimTrace, ExperimentError> {
@@ -182,57 +187,23 @@ pub fn run_with(
 ) -> Result<SimTrace, ExperimentError> {
     let steps = simulate(opts.seed);
     let p0 = crate::fastslam::p0_from_gate(&sensor.r, 16.0);
-    let mut slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
+    let sensor = sensor.with_field_of_view(field_of_view());
+    let slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(filter_seed(opts.seed));
-    let mut filter_time = Duration::ZERO;
-    let mut est = Vec::with_capacity(steps.len());
-    let mut nees = Vec::new();
-    let mut observations = 0;
-    for s in &steps {
-        let t = Instant::now();
-        slam.predict(&s.control, &mut rng);
-        slam.update(&s.observations, &mut rng);
-        filter_time += t.elapsed();
-        observations += s.observations.len();
-        let m = slam.mean_pose();
-        let p = slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned();
-        if let Some(v) = nees2(&(m.xy() - s.truth.xy()), &p) {
-            nees.push(v);
-        }
-        est.push(m);
-    }
-    let wall = filter_time.as_secs_f64();
-    let truth_lm: Vec<Vector2<f64>> = LANDMARKS.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
-    let best = slam.best_map();
-    let map: Vec<(usize, Vector2<f64>)> = best.iter().map(|(id, l)| (*id, l.mean)).collect();
-    let report = SimReport {
+    let view: Vec<Step<'_, VelocityControl>> = steps
+        .iter()
+        .map(|s| Step {
+            control: &s.control,
+            observations: Some(&s.observations),
+            truth: s.truth,
+            dead_reckoning: s.dead_reckoning,
+            heading: None,
+        })
+        .collect();
+    let truth = Truth {
         scenario: "python-robotics".into(),
-        pose_rmse_m: rmse(est.iter().zip(&steps).map(|(e, s)| (e.xy(), s.truth.xy()))),
-        landmark_rmse_m: landmark_rmse(&map, &truth_lm, opts.association == Association::Known),
-        nees_mean: if nees.is_empty() {
-            f64::NAN
-        } else {
-            nees.iter().sum::<f64>() / nees.len() as f64
-        },
-        wall_time_s: wall,
-        dead_reckoning_rmse_m: rmse(steps.iter().map(|s| (s.dead_reckoning.xy(), s.truth.xy()))),
-        landmarks: map.len(),
-        true_landmarks: LANDMARKS.len(),
-        steps: steps.len(),
-        observations,
-        resamples: slam.counters().1,
-        seed: opts.seed,
-        particles: opts.particles,
-        algorithm: algorithm_name(opts.algorithm).into(),
-        association: association_name(opts.association).into(),
-    };
-    Ok(SimTrace {
-        report,
-        truth: steps.iter().map(|s| s.truth).collect(),
-        dead_reckoning: steps.iter().map(|s| s.dead_reckoning).collect(),
-        estimate: est,
-        map: best,
-        true_landmarks: truth_lm,
+        landmarks: LANDMARKS.iter().map(|&(x, y)| Vector2::new(x, y)).collect(),
         waypoints: Vec::new(),
-    })
+    };
+    Ok(simrun::run(slam, &view, truth, opts, &mut rng))
 }

@@ -68,13 +68,54 @@ pub fn motion() -> PoseIncrement {
 
 /// The sensor: R = diag(0.5, 5·π/180), as in the report's code.
 pub fn sensor() -> RangeBearing {
-    RangeBearing {
-        r: Matrix2::new(0.5, 0.0, 0.0, 5.0 * PI / 180.0),
-    }
+    RangeBearing::new(Matrix2::new(0.5, 0.0, 0.0, 5.0 * PI / 180.0))
 }
 
 /// The report's new-landmark likelihood.
 pub const P0: f64 = 0.001;
+
+/// The generator's measurement noise: uniform on `[0, 0.5]` in range and `[0, 5°]` in bearing.
+pub const NOISE_SPAN: (f64, f64) = (0.5, 5.0 * PI / 180.0);
+
+/// Which measurement model the filter is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SensorNoise {
+    /// The report's R = diag(0.5, 5·π/180), no bias correction (24× the range variance and
+    /// ≈ 140× the bearing variance of the generator's noise).
+    Report,
+    /// Matched to the generator: R = the uniform noise's variances (span²/12) and its mean
+    /// (span/2) subtracted from every measurement.
+    Matched,
+}
+
+impl SensorNoise {
+    /// `"report"` / `"matched"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorNoise::Report => "report",
+            SensorNoise::Matched => "matched",
+        }
+    }
+
+    /// The filter's sensor model.
+    pub fn sensor(self) -> RangeBearing {
+        match self {
+            SensorNoise::Report => sensor(),
+            SensorNoise::Matched => {
+                let (r, b) = NOISE_SPAN;
+                RangeBearing::new(Matrix2::new(r * r / 12.0, 0.0, 0.0, b * b / 12.0))
+            }
+        }
+    }
+
+    /// The bias subtracted from each measurement `(range, bearing)`.
+    pub fn bias(self) -> (f64, f64) {
+        match self {
+            SensorNoise::Report => (0.0, 0.0),
+            SensorNoise::Matched => (0.5 * NOISE_SPAN.0, 0.5 * NOISE_SPAN.1),
+        }
+    }
+}
 
 /// One run's figures.
 #[derive(Debug, Clone, Serialize)]
@@ -106,6 +147,12 @@ pub struct SyntheticReport {
     pub orientation_mse_dead_reckoning: f64,
     /// Mean landmark count.
     pub landmarks_found: f64,
+    /// `position_mse_filtered / position_mse_dead_reckoning` (ratio of the means).
+    pub position_mse_ratio: f64,
+    /// `orientation_mse_filtered / orientation_mse_dead_reckoning` (ratio of the means).
+    pub orientation_mse_ratio: f64,
+    /// The filter's measurement model: "report" or "matched".
+    pub sensor_noise: String,
     /// Runs in which exactly three landmarks were found.
     pub runs_with_three_landmarks: usize,
     /// Number of runs.
@@ -137,15 +184,22 @@ pub struct SyntheticTrace {
     pub clouds: Vec<Cloud>,
 }
 
-/// Runs the scenario once with `seed`.
-pub fn run_once(opts: &FilterOptions, seed: u64) -> Result<SyntheticTrace, ExperimentError> {
+/// Runs the scenario once with `seed` and the filter's measurement model `noise`.
+pub fn run_once(
+    opts: &FilterOptions,
+    seed: u64,
+    noise: SensorNoise,
+) -> Result<SyntheticTrace, ExperimentError> {
     let mut sim = StdRng::seed_from_u64(seed);
     let mut frng = StdRng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let model = motion();
     let start = Pose::new(0.0, 0.0, PI / 2.0);
     let mut config = opts.config(P0);
     config.keep_clouds = true;
-    let mut slam = FastSlam::new(model, sensor(), config, start)?;
+    // The generator shows only the nearest landmark: no field of view says which are missed.
+    config.confirm_after = 1;
+    let mut slam = FastSlam::new(model, noise.sensor(), config, start)?;
+    let bias = noise.bias();
     let lms: Vec<Vector2<f64>> = LANDMARKS.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
     let u = inputs();
     let (mut truth, mut dr) = (start, start);
@@ -176,10 +230,14 @@ pub fn run_once(opts: &FilterOptions, seed: u64) -> Result<SyntheticTrace, Exper
                 .map(|(i, l)| (i, *l))
                 .unwrap_or((0, lms[0]));
             let d = lm - truth.xy();
-            let range = d.norm() + 0.5 * sim.random::<f64>();
+            let range = d.norm() + NOISE_SPAN.0 * sim.random::<f64>();
             let bearing =
-                wrap_angle(d.y.atan2(d.x) - truth.theta + 5f64.to_radians() * sim.random::<f64>());
-            obs.push(Observation::with_id(range, bearing, id));
+                wrap_angle(d.y.atan2(d.x) - truth.theta + NOISE_SPAN.1 * sim.random::<f64>());
+            obs.push(Observation::with_id(
+                range - bias.0,
+                wrap_angle(bearing - bias.1),
+                id,
+            ));
         }
         slam.update(&obs, &mut frng);
         t_path.push(truth);
@@ -231,6 +289,7 @@ pub fn run_once(opts: &FilterOptions, seed: u64) -> Result<SyntheticTrace, Exper
 pub fn run(
     opts: &FilterOptions,
     runs: usize,
+    noise: SensorNoise,
 ) -> Result<(SyntheticReport, SyntheticTrace), ExperimentError> {
     if runs == 0 || runs > 1_000_000 {
         return Err(ExperimentError::Invalid(format!(
@@ -240,7 +299,7 @@ pub fn run(
     let mut per_run = Vec::with_capacity(runs);
     let mut first = None;
     for i in 0..runs {
-        let trace = run_once(opts, opts.seed.wrapping_add(i as u64))?;
+        let trace = run_once(opts, opts.seed.wrapping_add(i as u64), noise)?;
         per_run.push(trace.run.clone());
         if first.is_none() {
             first = Some(trace);
@@ -248,12 +307,23 @@ pub fn run(
     }
     let n = runs as f64;
     let mean = |f: fn(&SyntheticRun) -> f64| per_run.iter().map(f).sum::<f64>() / n;
+    let (pf, pd) = (
+        mean(|r| r.position_mse_filtered),
+        mean(|r| r.position_mse_dead_reckoning),
+    );
+    let (of, od) = (
+        mean(|r| r.orientation_mse_filtered),
+        mean(|r| r.orientation_mse_dead_reckoning),
+    );
     let report = SyntheticReport {
-        position_mse_filtered: mean(|r| r.position_mse_filtered),
-        position_mse_dead_reckoning: mean(|r| r.position_mse_dead_reckoning),
-        orientation_mse_filtered: mean(|r| r.orientation_mse_filtered),
-        orientation_mse_dead_reckoning: mean(|r| r.orientation_mse_dead_reckoning),
+        position_mse_filtered: pf,
+        position_mse_dead_reckoning: pd,
+        orientation_mse_filtered: of,
+        orientation_mse_dead_reckoning: od,
         landmarks_found: mean(|r| r.landmarks_found as f64),
+        position_mse_ratio: pf / pd,
+        orientation_mse_ratio: of / od,
+        sensor_noise: noise.name().into(),
         runs_with_three_landmarks: per_run.iter().filter(|r| r.landmarks_found == 3).count(),
         runs,
         seed: opts.seed,

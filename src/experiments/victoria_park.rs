@@ -12,14 +12,14 @@ use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
 use serde::Serialize;
 
-use super::metrics::{fit_rigid, fit_rigid_with_offset, Rigid2};
+use super::metrics::{fit_rigid, fit_rigid_with_offset, mean_or_nan, nees2, Rigid2};
 use super::{
     algorithm_name, association_name, parse_rows, pt, read_text, Column, ExperimentError,
     FilterOptions,
 };
 use crate::fastslam::{
-    merge_by_time, p0_from_gate, Ackermann, Event, FastSlam, Observation, PerceptualRange, Pose,
-    RangeBearing, SteerControl, SteerNoise, ZeroOrderHold,
+    merge_by_time, p0_from_gate, Ackermann, Association, Event, FastSlam, Observation,
+    PerceptualRange, Pose, RangeBearing, SteerControl, SteerNoise, ZeroOrderHold,
 };
 use crate::plot::{Color, Figure};
 
@@ -143,8 +143,15 @@ pub struct VpReport {
     pub rmse_gps_antenna_fit_m: f64,
     /// That offset `(forward, left)`, m.
     pub antenna_offset_m: [f64; 2],
-    /// Landmarks in the best particle's map.
+    /// Mean position NEES (2 dof) of the estimate against the GPS fixes after the rigid fit, the
+    /// pose covariance rotated with it (GPS's own error, ~0.5 m, not added).
+    pub nees_mean: f64,
+    /// Landmark NEES: `null`, the data set has no landmark ground truth.
+    pub landmark_nees_mean: Option<f64>,
+    /// Confirmed landmarks in the best particle's map.
     pub landmarks: usize,
+    /// Tentative landmarks left in the best particle's map (not counted above).
+    pub tentative_landmarks: usize,
     /// Wall time of the filter, s.
     pub wall_time_s: f64,
     /// Recording duration divided by wall time.
@@ -165,7 +172,7 @@ pub struct VpReport {
     pub particles: usize,
     /// "fastslam1" or "fastslam2".
     pub algorithm: String,
-    /// "known" or "ml" (always "ml" here: the data carry no ids).
+    /// The `--association` value ("ml", "sampled" or "ml-greedy": the data carry no ids).
     pub association: String,
     /// Seed.
     pub seed: u64,
@@ -208,23 +215,34 @@ fn scans<'a>(
         })
 }
 
+/// Refuses known association: the detections carry no landmark ids.
+pub fn check_association(association: Association) -> Result<(), ExperimentError> {
+    if association == Association::Known {
+        return Err(ExperimentError::Invalid(
+            "Victoria Park's detections carry no landmark ids: use --association ml, sampled or \
+             ml-greedy"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
 /// Runs the filter over the recording.
 pub fn run(
     data: &Data,
     opts: &FilterOptions,
     params: &VpParams,
 ) -> Result<VpTrace, ExperimentError> {
+    check_association(opts.association)?;
     let motion = Ackermann::victoria_park(SteerNoise::new(params.sigma_v, params.sigma_steer));
-    let sensor = RangeBearing::from_std(params.sigma_range, params.sigma_bearing);
-    let mut config = opts.config(p0_from_gate(&sensor.r, params.new_landmark_d2));
-    config.association = crate::fastslam::Association::MaximumLikelihood;
-    if params.negative_evidence {
-        config.perceptual_range = Some(PerceptualRange {
+    let sensor = RangeBearing::from_std(params.sigma_range, params.sigma_bearing)
+        .with_field_of_view(PerceptualRange {
             min_range: params.min_range,
             max_range: params.max_range,
             half_fov: std::f64::consts::FRAC_PI_2,
         });
-    }
+    let mut config = opts.config(p0_from_gate(&sensor.r, params.new_landmark_d2));
+    config.negative_evidence = params.negative_evidence;
     let mut slam = FastSlam::new(motion, sensor, config, Pose::ORIGIN)?;
     let mut rng = StdRng::seed_from_u64(opts.seed);
     let t0 = data.inputs[0][0];
@@ -249,6 +267,7 @@ pub fn run(
     };
     let mut hold = ZeroOrderHold::new(t0, still, 0.05, 10.0);
     let (mut est_at_gps, mut gps_used, mut path) = (Vec::new(), Vec::new(), Vec::new());
+    let mut cov_at_gps = Vec::new();
     let (mut observations, mut scans) = (0usize, 0usize);
     let start = Instant::now();
     for (t, event) in merge_by_time(controls, measurements) {
@@ -258,6 +277,7 @@ pub fn run(
         match event {
             Event::Measurement(VpEvent::Gps(fix)) => {
                 est_at_gps.push(slam.mean_pose());
+                cov_at_gps.push(slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned());
                 gps_used.push(fix);
             }
             Event::Control(u) => {
@@ -278,6 +298,14 @@ pub fn run(
     let fit: Rigid2 = fit_rigid(&est_xy, &gps_used);
     let aligned: Vec<_> = est_xy.iter().map(|p| fit.apply(p)).collect();
     let rmse = super::metrics::rmse(aligned.iter().copied().zip(gps_used.iter().copied()));
+    let (s, c) = fit.theta.sin_cos();
+    let rot = nalgebra::Matrix2::new(c, -s, s, c);
+    let nees: Vec<f64> = aligned
+        .iter()
+        .zip(&gps_used)
+        .zip(&cov_at_gps)
+        .filter_map(|((a, g), p)| nees2(&(a - g), &(rot * p * rot.transpose())))
+        .collect();
     let (fit_o, offset) = fit_rigid_with_offset(&est_at_gps, &gps_used);
     let rmse_offset = super::metrics::rmse(est_at_gps.iter().zip(&gps_used).map(|(p, g)| {
         let (s, c) = p.theta.sin_cos();
@@ -289,8 +317,11 @@ pub fn run(
         )
     }));
     let duration = (hold.time() - t0).max(0.0);
-    let best = slam.best_map();
+    let best = slam.merged_map(slam.config().confirm_after);
     let report = VpReport {
+        nees_mean: mean_or_nan(&nees),
+        landmark_nees_mean: None,
+        tentative_landmarks: slam.best_map().len() - best.len(),
         rmse_gps_m: rmse,
         rmse_gps_antenna_fit_m: rmse_offset,
         antenna_offset_m: [offset.x, offset.y],
@@ -309,7 +340,7 @@ pub fn run(
         landmarks_confirmed: best.iter().filter(|(_, l)| l.observed >= 2).count(),
         particles: opts.particles,
         algorithm: algorithm_name(opts.algorithm).into(),
-        association: association_name(crate::fastslam::Association::MaximumLikelihood).into(),
+        association: association_name(opts.association).into(),
         seed: opts.seed,
     };
     Ok(VpTrace {

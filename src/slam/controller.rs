@@ -80,6 +80,10 @@ pub struct ControllerConfig {
     /// models always use `R`. Off by default: measured over 10 seeds it gave better maps but a
     /// slightly worse pose on fig15 with drift (see readme-slam.md).
     pub observation_covariance: bool,
+    /// Data association (the measurements carry no ids): the report's greedy maximum likelihood
+    /// by default; [`Association::MaximumLikelihood`] for the joint one with tentative landmarks
+    /// (measured in docs/results.md).
+    pub association: Association,
 }
 
 impl Default for ControllerConfig {
@@ -103,6 +107,7 @@ impl Default for ControllerConfig {
             negative_evidence: false,
             measurement_std: None,
             observation_covariance: false,
+            association: Association::GreedyMaximumLikelihood,
         }
     }
 }
@@ -243,7 +248,7 @@ impl Run<'_> {
         let pose = self.slam.mean_pose();
         let landmarks = self
             .slam
-            .best_map()
+            .merged_map(self.slam.config().confirm_after)
             .into_iter()
             .map(|(id, l)| MapLandmark {
                 id,
@@ -322,20 +327,26 @@ pub fn make_filter(
         }
         None => model.nominal_covariance(),
     };
-    let sensor = RangeBearing { r };
-    let config = Config {
+    let sensor = RangeBearing::new(r).with_field_of_view(PerceptualRange {
+        min_range: 30.0,
+        max_range: 55.0,
+        half_fov: 80f64.to_radians(),
+    });
+    if cfg.association == Association::Known {
+        return Err(ControllerError::Filter(
+            "the controller's measurements carry no landmark ids: use ml, sampled or ml-greedy"
+                .into(),
+        ));
+    }
+    let config = crate::experiments::association_rules(Config {
         particles: cfg.particles,
         algorithm: cfg.algorithm,
-        association: Association::MaximumLikelihood,
-        perceptual_range: cfg.negative_evidence.then_some(PerceptualRange {
-            min_range: 30.0,
-            max_range: 55.0,
-            half_fov: 80f64.to_radians(),
-        }),
+        association: cfg.association,
+        negative_evidence: cfg.negative_evidence,
         new_landmark_likelihood: cfg.new_landmark_likelihood,
         resample: cfg.resample,
         ..Config::default()
-    };
+    });
     FastSlam::new(motion, sensor, config, Pose::new(0.0, 0.0, 0.0))
         .map_err(|e| ControllerError::Filter(e.to_string()))
 }
@@ -488,8 +499,9 @@ fn drive<T: Transport>(
                 run.resamples += usize::from(s.resampled);
                 (s.effective_sample_size, s.resampled)
             }
-            None if cfg.negative_evidence => {
-                // No observation: the update only applies negative evidence.
+            None if cfg.negative_evidence || run.slam.config().confirm_after > 1 => {
+                // No observation: the update only applies negative evidence and removes the
+                // tentative landmarks that should have been seen.
                 let s = run.slam.step(&travel, &[], &mut run.rng);
                 run.resamples += usize::from(s.resampled);
                 (s.effective_sample_size, s.resampled)

@@ -1,0 +1,90 @@
+//! Tentative landmarks and negative evidence inside the sensor's field of view.
+//!
+//! A landmark is *tentative* until it has been observed `confirm_after` times. After each scan,
+//! every landmark of the particle's map that the scan did not observe although it lies inside
+//! the sensor's field of view ([`PerceptualRange`]) and is not occluded (no observation of the
+//! scan nearer to the sensor within the sensor's occlusion radius of the line of sight) is
+//! *missed*: a tentative landmark missed once is removed (it was not seen again consistently: a
+//! spurious detection or a failed association); a confirmed one loses one existence count when
+//! negative evidence is on, and is removed below zero.
+
+use nalgebra::Vector2;
+
+use super::super::config::PerceptualRange;
+use super::super::geometry::wrap_angle;
+use super::super::map::LandmarkMap;
+use super::super::pose::Pose;
+
+/// How existence is tracked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rules {
+    /// Observations that confirm a landmark (1: confirmed at birth).
+    pub confirm_after: u32,
+    /// Whether confirmed landmarks lose existence when missed.
+    pub negative_evidence: bool,
+    /// The occlusion radius of an observed landmark (0: nothing occludes).
+    pub occlusion_radius: f64,
+}
+
+impl Rules {
+    /// Whether a miss can change anything.
+    pub fn active(&self) -> bool {
+        self.confirm_after > 1 || self.negative_evidence
+    }
+}
+
+/// Whether a landmark at predicted `(range, bearing)` is hidden behind one of the scan's
+/// observations (`(range, bearing)` pairs): an observation nearer by more than `radius` whose
+/// line of sight passes within `radius` of the landmark's.
+pub(crate) fn occluded(range: f64, bearing: f64, observed: &[Vector2<f64>], radius: f64) -> bool {
+    radius > 0.0
+        && observed.iter().any(|z| {
+            z.x + radius < range && {
+                let half_width = (radius / z.x.max(radius)).asin();
+                wrap_angle(bearing - z.y).abs() <= half_width
+            }
+        })
+}
+
+/// Applies one scan's misses to `map` seen from `pose`: `seen` are the landmarks the scan
+/// observed, `observed` the scan's `(range, bearing)` values.
+pub(crate) fn apply_misses(
+    map: &mut LandmarkMap,
+    pose: &Pose,
+    seen: &[usize],
+    observed: &[Vector2<f64>],
+    fov: &PerceptualRange,
+    rules: &Rules,
+) {
+    let mut missed = Vec::new();
+    let pos = pose.xy();
+    let reach2 = fov.max_range * fov.max_range;
+    map.visit_near(
+        &pos,
+        |_| reach2,
+        |id, lm| {
+            let d = lm.mean - pos;
+            let (range, bearing) = (d.norm(), wrap_angle(d.y.atan2(d.x) - pose.theta));
+            if !seen.contains(&id)
+                && fov.contains(range, bearing)
+                && !occluded(range, bearing, observed, rules.occlusion_radius)
+            {
+                missed.push((id, lm.observed < rules.confirm_after));
+            }
+        },
+    );
+    for (id, tentative) in missed {
+        if tentative {
+            map.remove(id);
+        } else if rules.negative_evidence {
+            let mut dead = false;
+            map.update(id, |lm| {
+                lm.count -= 1;
+                dead = lm.count < 0;
+            });
+            if dead {
+                map.remove(id);
+            }
+        }
+    }
+}

@@ -1,0 +1,221 @@
+//! Data association: which landmark, if any, each observation of a scan belongs to, per particle.
+//!
+//! * [`greedy`]: the report's maximum likelihood, one observation at a time (the most likely
+//!   gated landmark, or a new one when nothing beats `p0`); two observations may take the same
+//!   landmark. Kept as `Association::GreedyMaximumLikelihood` to reproduce the report.
+//! * [`joint`]: the scan's joint assignment: each landmark takes at most one observation (mutual
+//!   exclusion), the set of pairings must be jointly compatible (the sum of the sequential squared
+//!   Mahalanobis distances, i.e. the joint innovation's, inside the χ² gate of its degrees of
+//!   freedom, as in Neira and Tardós' JCBB), and among those the assignment of the largest joint
+//!   likelihood (`p0` per new landmark) wins, found by branch and bound.
+//! * [`sample`]: Montemerlo's data association sampling with mutual exclusion: each observation's
+//!   correspondence is drawn in proportion to its likelihood (new landmark: `p0`), so different
+//!   particles carry different hypotheses; the weight is the product of the normalisers.
+//! * [`existence`]: tentative landmarks and negative evidence inside the sensor's field of view.
+//!
+//! With FastSLAM 2.0 the likelihoods are conditional on the pairings made before (the pose mean
+//! and covariance are updated by each, as the proposal is), so the joint likelihood and the joint
+//! Mahalanobis distance include the correlation through the pose.
+
+use nalgebra::{Matrix2, Matrix3, Vector2};
+
+use super::geometry::wrap_angle;
+use super::map::{Landmark, LandmarkMap};
+use super::measurement::{Prediction, RangeBearing};
+use super::pose::Pose;
+
+pub(crate) mod existence;
+pub(crate) mod joint;
+pub(crate) mod sample;
+
+/// One candidate correspondence, scored.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Scored {
+    /// The landmark.
+    pub id: usize,
+    /// Squared Mahalanobis distance of the innovation.
+    pub d2: f64,
+    /// Log-likelihood of the observation under this landmark.
+    pub log_lik: f64,
+    /// The prediction and its Jacobians.
+    pub pred: Prediction,
+    /// The innovation.
+    pub v: Vector2<f64>,
+    /// The inverse innovation covariance.
+    pub s_inv: Matrix2<f64>,
+}
+
+/// What one observation was assigned to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Decision {
+    /// An existing landmark.
+    Existing(usize),
+    /// A new landmark.
+    New,
+}
+
+/// A scan's assignment within one particle.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Plan {
+    /// One decision per observation, in the scan's order.
+    pub decisions: Vec<Decision>,
+    /// The log-weight the assignment contributes.
+    pub log_weight: f64,
+}
+
+/// Everything the association of one scan in one particle reads.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Context<'a> {
+    /// The sensor.
+    pub sensor: &'a RangeBearing,
+    /// The particle's map.
+    pub map: &'a LandmarkMap,
+    /// The pose mean.
+    pub mean: Pose,
+    /// The pose covariance (zero for FastSLAM 1.0).
+    pub pose_cov: Matrix3<f64>,
+    /// Individual gate on the squared Mahalanobis distance.
+    pub gate: f64,
+    /// `ln p0`.
+    pub log_p0: f64,
+}
+
+/// Scores landmark `lm` as the source of `z` (covariance `r`) seen from `mean` with pose
+/// covariance `pose_cov`; `None` when the prediction or the innovation covariance is degenerate.
+pub(crate) fn score(
+    sensor: &RangeBearing,
+    mean: &Pose,
+    pose_cov: &Matrix3<f64>,
+    r: &Matrix2<f64>,
+    z: &Vector2<f64>,
+    id: usize,
+    lm: &Landmark,
+) -> Option<Scored> {
+    let pred = sensor.predict(mean, &lm.mean)?;
+    let v = RangeBearing::innovation(z, &pred.z);
+    let s =
+        pred.h_s * pose_cov * pred.h_s.transpose() + pred.h_m * lm.cov * pred.h_m.transpose() + r;
+    let det = s.determinant();
+    if det.is_nan() || det <= 0.0 || !det.is_finite() {
+        return None;
+    }
+    let s_inv = s.try_inverse()?;
+    let d2 = (v.transpose() * s_inv * v)[(0, 0)];
+    let log_lik = -0.5 * d2 - std::f64::consts::TAU.ln() - 0.5 * det.ln();
+    Some(Scored {
+        id,
+        d2,
+        log_lik,
+        pred,
+        v,
+        s_inv,
+    })
+}
+
+/// Calls `f` for every landmark of the map within the gate of `z` (covariance `r`): a spatial
+/// query with a conservative Euclidean bound, then the exact Mahalanobis gate. The Cartesian
+/// Mahalanobis distance is at least |m − ẑ_xy|² / λmax(total covariance), and λmax ≤ trace ≤
+/// 2·(landmark + observation + pose traces), the factor 2 covering the pose's cross terms.
+pub(crate) fn visit_gated(
+    cx: &Context<'_>,
+    r: &Matrix2<f64>,
+    z: &Vector2<f64>,
+    mut f: impl FnMut(Scored, &Landmark),
+) {
+    let (mean, pose_cov) = (&cx.mean, &cx.pose_cov);
+    let zp = cx.sensor.inverse(mean, z);
+    let (sa, ca) = (mean.theta + z.y).sin_cos();
+    let jr = Matrix2::new(ca, -z.x * sa, sa, z.x * ca);
+    let obs_tr = (jr * r * jr.transpose()).trace();
+    let pose_tr = pose_cov[(0, 0)] + pose_cov[(1, 1)] + z.x * z.x * pose_cov[(2, 2)];
+    let gate = cx.gate;
+    let reach2 = |max_var: f64| 2.0 * (max_var + obs_tr + pose_tr) * gate;
+    cx.map.visit_near(&zp, reach2, |id, lm| {
+        if (lm.mean - zp).norm_squared() > reach2(lm.cov.trace()) {
+            return;
+        }
+        if let Some(c) = score(cx.sensor, mean, pose_cov, r, z, id, lm) {
+            if c.d2 <= gate {
+                f(c, lm);
+            }
+        }
+    });
+}
+
+/// The report's maximum likelihood for one observation: the most likely gated landmark if its
+/// likelihood reaches `p0`, else `None` (a new landmark).
+pub(crate) fn greedy(cx: &Context<'_>, r: &Matrix2<f64>, z: &Vector2<f64>) -> Option<Scored> {
+    let mut best: Option<Scored> = None;
+    visit_gated(cx, r, z, |c, _| {
+        if best.as_ref().is_none_or(|b| c.log_lik > b.log_lik) {
+            best = Some(c);
+        }
+    });
+    best.filter(|c| c.log_lik >= cx.log_p0)
+}
+
+/// The Kalman step of the pose by one pairing (FastSLAM 2.0's proposal): the new mean and
+/// covariance. A zero covariance (FastSLAM 1.0) is returned unchanged.
+pub(crate) fn condition(mean: &Pose, cov: &Matrix3<f64>, c: &Scored) -> (Pose, Matrix3<f64>) {
+    let k = cov * c.pred.h_s.transpose() * c.s_inv;
+    let mut m = *mean + k * c.v;
+    m.theta = wrap_angle(m.theta);
+    let p = (Matrix3::identity() - k * c.pred.h_s) * cov;
+    (m, (p + p.transpose()) * 0.5)
+}
+
+/// A gated candidate of one observation: the landmark's id and a copy of its estimate.
+pub(crate) type Candidate = (usize, Landmark);
+
+/// The gated candidates of each observation at the prior pose.
+pub(crate) fn candidates(
+    cx: &Context<'_>,
+    observations: &[(Vector2<f64>, Matrix2<f64>)],
+) -> Vec<Vec<Candidate>> {
+    observations
+        .iter()
+        .map(|(z, r)| {
+            let mut out = Vec::new();
+            visit_gated(cx, r, z, |c, lm| out.push((c.id, *lm)));
+            out
+        })
+        .collect()
+}
+
+/// The squared-Mahalanobis threshold of a χ² variable with `2k` degrees of freedom at the tail
+/// probability of `gate` for 2 degrees of freedom (`α = e^{−gate/2}`), for `k = 1..=n`: the joint
+/// gate of `k` pairings. Solved by bisection on the closed-form survival function of an even
+/// number of degrees of freedom, `Q(x) = e^{−x/2} Σ_{j<k} (x/2)^j / j!`.
+pub(crate) fn joint_gates(gate: f64, n: usize) -> Vec<f64> {
+    let log_alpha = -0.5 * gate;
+    let log_q = |x: f64, k: usize| {
+        let h = 0.5 * x;
+        let (mut term, mut sum) = (1.0f64, 1.0f64);
+        for j in 1..k {
+            term *= h / j as f64;
+            sum += term;
+        }
+        -h + sum.ln()
+    };
+    (1..=n)
+        .map(|k| {
+            let (mut lo, mut hi) = (gate, 2.0 * gate);
+            while log_q(hi, k) > log_alpha {
+                hi *= 2.0;
+            }
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if log_q(mid, k) > log_alpha {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+#[path = "tests.rs"]
+mod tests;

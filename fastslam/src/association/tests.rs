@@ -1,0 +1,283 @@
+//! Association, tentative landmarks and pose diversity on small hand-made scans.
+
+use nalgebra::{Matrix2, Vector2, Vector3};
+use rand::{rngs::StdRng, SeedableRng};
+
+use super::*;
+use crate::{
+    Algorithm, Association, Config, FastSlam, Observation, PerceptualRange, PoseIncrement,
+    ResampleMode,
+};
+
+fn still() -> PoseIncrement {
+    PoseIncrement {
+        std: Vector3::zeros(),
+    }
+}
+
+fn landmark(x: f64, y: f64, var: f64) -> Landmark {
+    Landmark {
+        mean: Vector2::new(x, y),
+        cov: Matrix2::identity() * var,
+        count: 1,
+        observed: 1,
+    }
+}
+
+/// A filter of `particles` particles at the origin on a prior map of `landmarks`.
+fn filter(
+    association: Association,
+    algorithm: Algorithm,
+    particles: usize,
+    landmarks: &[Landmark],
+) -> FastSlam<PoseIncrement> {
+    let mut map = LandmarkMap::new();
+    for l in landmarks {
+        map.insert(*l);
+    }
+    let config = Config {
+        particles,
+        algorithm,
+        association,
+        resample: ResampleMode::Never,
+        new_landmark_likelihood: 1e-6,
+        ..Config::default()
+    };
+    let sensor = RangeBearing::from_std(0.2, 0.02);
+    FastSlam::with_map(still(), sensor, config, Pose::ORIGIN, map).unwrap()
+}
+
+/// The survival function of χ² with 2k degrees of freedom.
+fn chi2_survival(x: f64, k: usize) -> f64 {
+    let h = 0.5 * x;
+    let (mut term, mut sum) = (1.0, 1.0);
+    for j in 1..k {
+        term *= h / j as f64;
+        sum += term;
+    }
+    (-h).exp() * sum
+}
+
+#[test]
+fn joint_gates_have_the_tail_probability_of_the_single_gate() {
+    for gate in [9.21, 16.0, 25.0] {
+        let gates = joint_gates(gate, 10);
+        assert!((gates[0] - gate).abs() < 1e-9, "{gates:?}");
+        let alpha = (-0.5 * gate).exp();
+        for (k, g) in gates.iter().enumerate() {
+            let q = chi2_survival(*g, k + 1);
+            assert!((q / alpha - 1.0).abs() < 1e-6, "k = {}: Q = {q}", k + 1);
+        }
+        assert!(gates.windows(2).all(|w| w[1] > w[0] + 2.0), "{gates:?}");
+    }
+}
+
+#[test]
+fn mutual_exclusion_gives_each_landmark_one_observation() {
+    // Landmarks at (10, ±0.6); two observations, one of them between the two landmarks but
+    // nearer the upper one, the other right on the upper one. Greedy gives both to the upper
+    // landmark; the joint assignment gives the stray one to the lower landmark.
+    let lms = [landmark(10.0, 0.6, 0.04), landmark(10.0, -0.6, 0.04)];
+    let obs = [Observation::new(10.0, 0.06), Observation::new(10.0, 0.015)];
+    // (association, landmarks after the update, observations of the upper / lower landmark)
+    let cases = [
+        (Association::GreedyMaximumLikelihood, 2, (3, 1)),
+        (Association::MaximumLikelihood, 2, (2, 2)),
+    ];
+    for (association, want_len, want_observed) in cases {
+        for algorithm in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
+            let mut f = filter(association, algorithm, 1, &lms);
+            f.update(&obs, &mut StdRng::seed_from_u64(1));
+            let map = f.best_map();
+            assert_eq!(map.len(), want_len, "{association:?} {algorithm:?}");
+            let observed = (map[0].1.observed, map[1].1.observed);
+            assert_eq!(
+                observed, want_observed,
+                "{association:?} {algorithm:?}: {map:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn joint_compatibility_rejects_pairings_that_are_only_individually_compatible() {
+    // Landmarks ahead (10, 0) and behind (−10, 0); each observation is 0.9 m long in range,
+    // d² ≈ 20 < 25 alone, but the two together (Σd² ≈ 40) exceed the joint gate of 4 degrees of
+    // freedom (≈ 30.6 at the same tail probability), so only one of them pairs.
+    let lms = [landmark(10.0, 0.0, 1e-4), landmark(-10.0, 0.0, 1e-4)];
+    let obs = [
+        Observation::new(10.9, 0.0),
+        Observation::new(10.9, std::f64::consts::PI),
+    ];
+    assert!((30.0..31.0).contains(&joint_gates(25.0, 2)[1]));
+    for (association, want) in [
+        (Association::GreedyMaximumLikelihood, 2),
+        (Association::MaximumLikelihood, 3),
+    ] {
+        let mut f = filter(association, Algorithm::FastSlam1, 1, &lms);
+        f.update(&obs, &mut StdRng::seed_from_u64(2));
+        let map = f.best_map();
+        assert_eq!(map.len(), want, "{association:?}: {map:?}");
+    }
+}
+
+#[test]
+fn sampled_association_spreads_hypotheses_over_particles() {
+    // Two landmarks equally likely for the one observation: about half the particles take each,
+    // and every particle's weight is the same normaliser (so the weights stay uniform).
+    let lms = [landmark(10.0, 0.1, 0.04), landmark(10.0, -0.1, 0.04)];
+    let mut f = filter(Association::Sampled, Algorithm::FastSlam1, 400, &lms);
+    f.update(
+        &[Observation::new(10.0, 0.0)],
+        &mut StdRng::seed_from_u64(3),
+    );
+    let upper = f
+        .particles()
+        .iter()
+        .filter(|p| p.map.get(0).is_some_and(|l| l.observed == 2))
+        .count();
+    assert!(
+        (150..=250).contains(&upper),
+        "{upper} of 400 took the upper landmark"
+    );
+    let w = f.weights();
+    assert!(w.iter().all(|x| (x - 1.0 / 400.0).abs() < 1e-12));
+    // The joint ML filter takes the same (first, on the tie) landmark in every particle.
+    let mut g = filter(
+        Association::MaximumLikelihood,
+        Algorithm::FastSlam1,
+        50,
+        &lms,
+    );
+    g.update(
+        &[Observation::new(10.0, 0.0)],
+        &mut StdRng::seed_from_u64(3),
+    );
+    let taken: Vec<u32> = g
+        .particles()
+        .iter()
+        .map(|p| p.map.get(0).map_or(0, |l| l.observed))
+        .collect();
+    assert!(taken.iter().all(|&o| o == taken[0]), "{taken:?}");
+}
+
+/// A one-particle filter on an empty map whose sensor sees 20 m within ±90°, occlusion radius
+/// 0.5, with tentative landmarks confirmed after 2 observations.
+fn tentative_filter(negative_evidence: bool) -> FastSlam<PoseIncrement> {
+    let config = Config {
+        particles: 1,
+        association: Association::MaximumLikelihood,
+        resample: ResampleMode::Never,
+        confirm_after: 2,
+        negative_evidence,
+        ..Config::default()
+    };
+    let sensor = RangeBearing::from_std(0.1, 0.01)
+        .with_field_of_view(PerceptualRange {
+            min_range: 0.0,
+            max_range: 20.0,
+            half_fov: std::f64::consts::FRAC_PI_2,
+        })
+        .with_occlusion_radius(0.5);
+    FastSlam::new(still(), sensor, config, Pose::ORIGIN).unwrap()
+}
+
+/// The `(observed, count)` of every landmark, sorted.
+type Counts = Vec<(u32, i32)>;
+
+#[test]
+fn tentative_landmarks_need_a_second_sighting() {
+    let seen = |f: &FastSlam<PoseIncrement>| {
+        let mut v: Counts = f
+            .best_map()
+            .iter()
+            .map(|(_, l)| (l.observed, l.count))
+            .collect();
+        v.sort();
+        v
+    };
+    let mut rng = StdRng::seed_from_u64(4);
+    // (scan, landmarks (observed, count) after it): a tentative landmark missed once goes; a
+    // confirmed one stays (no negative evidence); one behind an observed landmark is occluded.
+    let ahead = Observation::new(10.0, 0.0);
+    let behind = Observation::new(15.0, 0.0);
+    let aside = Observation::new(10.0, 1.0);
+    let mut f = tentative_filter(false);
+    let steps: [(&[Observation], Counts); 6] = [
+        (&[ahead, aside], vec![(1, 1), (1, 1)]),
+        (&[ahead], vec![(2, 2)]),
+        (&[], vec![(2, 2)]),
+        (&[behind], vec![(1, 1), (2, 2)]),
+        (&[ahead], vec![(1, 1), (3, 3)]),
+        (&[aside], vec![(1, 1), (3, 3)]),
+    ];
+    for (i, (scan, want)) in steps.iter().enumerate() {
+        f.update(scan, &mut rng);
+        assert_eq!(seen(&f), *want, "scan {i}");
+    }
+    // With negative evidence the confirmed landmark counts down when missed.
+    let mut g = tentative_filter(true);
+    for scan in [&[ahead][..], &[ahead], &[]] {
+        g.update(scan, &mut rng);
+    }
+    assert_eq!(seen(&g), vec![(2, 1)]);
+}
+
+#[test]
+fn occlusion_needs_a_nearer_observation_on_the_line_of_sight() {
+    let obs = [Vector2::new(10.0, 0.0)];
+    // (range, bearing, occluded)
+    let cases = [
+        (15.0, 0.0, true),
+        (15.0, 0.04, true),
+        (15.0, 0.06, false),
+        (10.2, 0.0, false),
+        (9.0, 0.0, false),
+    ];
+    for (r, b, want) in cases {
+        assert_eq!(existence::occluded(r, b, &obs, 0.5), want, "({r}, {b})");
+        assert!(!existence::occluded(r, b, &obs, 0.0));
+    }
+}
+
+#[test]
+fn tentative_landmarks_need_a_field_of_view() {
+    let config = Config {
+        confirm_after: 2,
+        ..Config::default()
+    };
+    let sensor = RangeBearing::from_std(0.1, 0.01);
+    assert!(FastSlam::new(still(), sensor, config, Pose::ORIGIN).is_err());
+}
+
+#[test]
+fn fastslam2_samples_long_predictions() {
+    // 50 predictions with heading noise 0.01 per step (σ 0.07 after 50): with a 0.02 limit the
+    // particles spread, with ∞ they stay at one pose and carry the covariance instead; the
+    // reported pose covariance counts it either way.
+    let motion = PoseIncrement {
+        std: Vector3::new(0.01, 0.01, 0.01),
+    };
+    for (limit, spread) in [(0.02, true), (f64::INFINITY, false)] {
+        let config = Config {
+            particles: 100,
+            algorithm: Algorithm::FastSlam2,
+            max_pending_heading_std: limit,
+            ..Config::default()
+        };
+        let sensor = RangeBearing::from_std(0.1, 0.01);
+        let mut f = FastSlam::new(motion, sensor, config, Pose::ORIGIN).unwrap();
+        let mut rng = StdRng::seed_from_u64(5);
+        for _ in 0..50 {
+            f.predict(&Vector3::new(0.1, 0.0, 0.0), &mut rng);
+        }
+        let headings: Vec<f64> = f.particles().iter().map(|p| p.pose.theta).collect();
+        let distinct = headings.iter().any(|h| (h - headings[0]).abs() > 1e-9);
+        assert_eq!(distinct, spread, "limit {limit}");
+        let var = f.pose_covariance()[(2, 2)];
+        assert!(
+            (0.5 * 0.005..=2.0 * 0.005).contains(&var),
+            "limit {limit}: var {var}"
+        );
+    }
+}
