@@ -2,7 +2,8 @@
 //! initial pose uncertainty, noise changed between steps.
 
 use khepera_fastslam::{
-    Algorithm, Config, FastSlam, MotionModel, Pose, RangeBearing, Unicycle, VelocityControl,
+    Algorithm, Config, FastSlam, MotionModel, Observation, Pose, RangeBearing, Unicycle,
+    VelocityControl,
 };
 use nalgebra::{Matrix2, Matrix3, Vector3};
 use rand::{rngs::StdRng, SeedableRng};
@@ -47,7 +48,11 @@ fn fastslam2_pose_covariance_is_there_between_updates() {
         "{got} vs {want}"
     );
     assert!(got[(0, 0)] > 0.0 && got[(2, 2)] > 0.0);
+    // A scan without observations leaves the proposal to the next one (the covariance stays);
+    // a scan with one samples the pose and clears it.
     f.update(&[], &mut rng);
+    assert!((f.particles()[0].pending_pose_covariance() - want).norm() < 1e-12 * want.norm());
+    f.update(&[Observation::new(5.0, 0.0)], &mut rng);
     assert!(f.particles()[0].pending_pose_covariance().norm() == 0.0);
 }
 
