@@ -74,6 +74,25 @@ impl Clock {
         self.now()
     }
 
+    /// The time [`Clock::command`] would return for a command of `chars` characters at `baud`,
+    /// without taking it.
+    pub fn peek_command(&self, chars: usize, baud: u32) -> SimTime {
+        match self.mode {
+            ClockMode::Link => {
+                (self.link + link_time(chars, baud) + self.processing).max(self.last)
+            }
+            ClockMode::Wall { .. } => self.last,
+        }
+    }
+
+    /// The world is already at `t`: a link clock behind it jumps there (its line was idle).
+    pub fn catch_up(&mut self, t: SimTime) {
+        if self.mode == ClockMode::Link {
+            self.link = self.link.max(t);
+        }
+        self.last = self.last.max(t);
+    }
+
     /// The reply of `chars` characters has been sent at `baud`.
     pub fn reply(&mut self, chars: usize, baud: u32) {
         if self.mode == ClockMode::Link {

@@ -8,7 +8,8 @@
 //! * [`sensors`]: the IR proximity and ambient models (world + pose → readings);
 //! * [`firmware`]: the pure command handler;
 //! * [`scene`]: one world in motion: several robots, pushable balls and cylinders;
-//! * [`session`]: the firmware plus a clock, faults and a truth log, fed with bytes;
+//! * [`session`]: the robots plus their lines' clocks, faults and a truth log, fed with lines;
+//!   [`schedule`]: the order in which several robots' commands reach the world;
 //! * [`shell`]: the pty and TCP servers;
 //! * [`truth`] and [`faults`]: ground-truth files and seeded line faults;
 //! * [`calibrate`]: the report's proximity look-up table; [`bench`](mod@bench): the measurements behind
@@ -34,6 +35,7 @@ pub mod pose;
 pub mod robot;
 pub mod scale;
 pub mod scene;
+pub mod schedule;
 pub mod sensors;
 pub mod session;
 pub mod shell;

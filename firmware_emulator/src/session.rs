@@ -1,5 +1,12 @@
-//! [`Session`]: the firmware with its clock, faults and truth log. Lines in, timed bytes out;
-//! the transports (pty, TCP) only move bytes and honour the timing.
+//! [`Session`]: the robots of a [`Scene`] with their links' clocks and faults, and the truth
+//! log. Lines in (for one robot), timed bytes out; the transports (pty, TCP) only move bytes
+//! and honour the timing.
+//!
+//! Each robot has its own line: its own baud rate, faults and, with the link clock, its own
+//! link time (the exchanges on that line only). The scene is one world: a command for robot k
+//! is handled once the scene has run up to the command's time, `max(link time of k, scene
+//! time)`. In which order to hand the robots' commands over so that a run replays is the
+//! caller's concern: [`crate::schedule`].
 
 use std::time::Duration;
 
@@ -9,6 +16,7 @@ use crate::clock::{Clock, ClockMode};
 use crate::error::Result;
 use crate::faults::{FaultInjector, FaultSpec};
 use crate::firmware::Firmware;
+use crate::scene::{robot_seed, Scene};
 use crate::time::{SimTime, MS};
 use crate::truth::TruthWriter;
 
@@ -55,73 +63,131 @@ pub struct Outgoing {
     pub baud: u32,
 }
 
-/// The firmware plus clock, faults and truth.
+/// The characters a decoded line took on the wire, terminator included.
+pub fn line_chars(line: Result<&str, &LineError>) -> usize {
+    match line {
+        Ok(l) => l.len() + 1,
+        Err(LineError::TooLong { length, .. }) => length + 1,
+        Err(LineError::NotAscii { offset, .. }) => offset + 2,
+    }
+}
+
+/// One robot's line: its clock, speed and faults.
 #[derive(Debug)]
-pub struct Session {
-    firmware: Firmware,
+struct Line {
     clock: Clock,
     baud: u32,
     faults: Option<FaultInjector>,
+}
+
+/// The scene's robots plus their lines' clocks and faults, and the truth log.
+#[derive(Debug)]
+pub struct Session {
+    scene: Scene,
+    lines: Vec<Line>,
     truth: Option<TruthWriter>,
 }
 
 impl Session {
-    /// A session around `firmware`.
+    /// A session around one robot's `firmware` (its world's objects movable).
     pub fn new(firmware: Firmware, config: &SessionConfig) -> Session {
+        Session::with_scene(Scene::single(firmware), config)
+    }
+
+    /// A session around every robot of `scene`; robot k's faults are seeded
+    /// [`robot_seed`]`(config.fault_seed, k)`.
+    pub fn with_scene(scene: Scene, config: &SessionConfig) -> Session {
+        let lines = (0..scene.robot_count())
+            .map(|k| Line {
+                clock: Clock::new(config.clock, config.processing),
+                baud: config.baud,
+                faults: config
+                    .faults
+                    .map(|spec| FaultInjector::new(spec, robot_seed(config.fault_seed, k))),
+            })
+            .collect();
         Session {
-            firmware,
-            clock: Clock::new(config.clock, config.processing),
-            baud: config.baud,
-            faults: config
-                .faults
-                .map(|spec| FaultInjector::new(spec, config.fault_seed)),
+            scene,
+            lines,
             truth: None,
         }
     }
 
-    /// Logs the true pose at every command to `truth`.
+    /// Logs the true poses at every command to `truth`.
     pub fn with_truth(mut self, truth: TruthWriter) -> Session {
         self.truth = Some(truth);
         self
     }
 
-    /// The firmware.
-    pub fn firmware(&self) -> &Firmware {
-        &self.firmware
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
     }
 
-    /// The current baud rate (changed by the `serial` tool).
+    /// Robot 1's firmware.
+    pub fn firmware(&self) -> &Firmware {
+        self.scene.firmware(0)
+    }
+
+    /// How simulated time advances.
+    pub fn clock_mode(&self) -> ClockMode {
+        self.lines[0].clock.mode()
+    }
+
+    /// The number of robots (one line each).
+    pub fn robot_count(&self) -> usize {
+        self.lines.len()
+    }
+
+    /// Robot 1's baud rate (changed by the `serial` tool).
     pub fn baud(&self) -> u32 {
-        self.baud
+        self.robot_baud(0)
+    }
+
+    /// Robot `k`'s baud rate.
+    pub fn robot_baud(&self, k: usize) -> u32 {
+        self.lines[k].baud
     }
 
     /// The power-on banner.
     pub fn power_on(&mut self) -> Vec<u8> {
-        self.firmware.banner()
+        self.scene.firmware(0).banner()
     }
 
-    /// Handles one decoded line (`Err` for an overlong or non-ASCII one).
+    /// The simulated time at which robot `k` would handle a command of `chars` characters
+    /// arriving now (what [`crate::schedule`] orders by).
+    pub fn stamp(&self, k: usize, chars: usize) -> SimTime {
+        let line = &self.lines[k];
+        line.clock
+            .peek_command(chars, line.baud)
+            .max(self.scene.now())
+    }
+
+    /// Handles one decoded line on robot 1 (`Err` for an overlong or non-ASCII one).
     pub fn handle(&mut self, line: Result<&str, &LineError>) -> Result<Outgoing> {
-        let chars = match line {
-            Ok(l) => l.len() + 1,
-            Err(LineError::TooLong { length, .. }) => length + 1,
-            Err(LineError::NotAscii { offset, .. }) => offset + 2,
-        };
-        let t = self.clock.command(chars, self.baud);
-        self.firmware.advance_to(t);
+        self.handle_robot(0, line)
+    }
+
+    /// Handles one decoded line on robot `k` (0-based).
+    pub fn handle_robot(&mut self, k: usize, line: Result<&str, &LineError>) -> Result<Outgoing> {
+        let chars = line_chars(line);
+        let link = &mut self.lines[k];
+        let t = link.clock.command(chars, link.baud).max(self.scene.now());
+        link.clock.catch_up(t);
+        self.scene.advance_to(t);
         let mut hold_ms = 0;
-        let restart = self.faults.as_mut().is_some_and(FaultInjector::restart_now);
+        let restart = link.faults.as_mut().is_some_and(FaultInjector::restart_now);
         let bytes = if restart {
-            log::info!("fault: spontaneous restart");
-            self.firmware.reset();
-            self.firmware.banner()
+            log::info!("fault: spontaneous restart of robot {}", k + 1);
+            self.scene.reset(k);
+            self.scene.firmware(k).banner()
         } else {
-            self.firmware.handle_decoded(line)
+            self.scene.handle_decoded(k, line)
         };
         if let Some(truth) = self.truth.as_mut() {
-            truth.record(&self.firmware, line.unwrap_or("?"))?;
+            truth.record(&self.scene, k, line.unwrap_or("?"))?;
         }
-        let bytes = match self.faults.as_mut() {
+        let bytes = match link.faults.as_mut() {
             Some(f) => {
                 hold_ms += f.stall_ms() + f.delay_ms();
                 f.mangle(&bytes)
@@ -129,16 +195,16 @@ impl Session {
             None => bytes,
         };
         let hold = hold_ms * MS;
-        self.clock.hold(hold);
-        self.clock.reply(bytes.len(), self.baud);
-        let baud = self.baud;
-        if let Some(new) = self.firmware.take_baud_request() {
-            log::info!("serial: line speed now {new} baud");
-            self.baud = new;
+        link.clock.hold(hold);
+        link.clock.reply(bytes.len(), link.baud);
+        let baud = link.baud;
+        if let Some(new) = self.scene.take_baud_request(k) {
+            log::info!("serial: robot {} line speed now {new} baud", k + 1);
+            link.baud = new;
         }
         Ok(Outgoing {
             bytes,
-            processing: Duration::from_nanos(self.clock.processing()),
+            processing: Duration::from_nanos(link.clock.processing()),
             hold: Duration::from_nanos(hold),
             baud,
         })

@@ -2,20 +2,7 @@
 
 use super::*;
 use crate::time::MS;
-use crate::world::parse_arena;
-
-/// An ARENA text `rows` × `cols`, free but for `set` (0-based row, column, code).
-fn arena(rows: usize, cols: usize, set: &[(usize, usize, i32)]) -> World {
-    let mut m = vec![vec![0i32; cols]; rows];
-    for &(r, c, v) in set {
-        m[r][c] = v;
-    }
-    let text: Vec<String> = m
-        .iter()
-        .map(|r| r.iter().map(i32::to_string).collect::<Vec<_>>().join(" "))
-        .collect();
-    parse_arena("test", &text.join("\n")).unwrap()
-}
+use crate::world::test_world as arena;
 
 fn scene(world: World, robots: usize) -> Scene {
     Scene::new(world, FirmwareConfig::default(), robots, 11).unwrap()

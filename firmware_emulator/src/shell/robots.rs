@@ -1,5 +1,5 @@
-//! [`Robots`]: what the serve loop serves, one firmware per link. A [`Session`] is one robot;
-//! a world with several robots implements the trait once, link `i` driving robot `i`.
+//! [`Robots`]: what the serve loop serves, one firmware per link. A [`Session`] holds every
+//! robot of one world, link `i` driving robot `i`.
 
 use khepera_protocol::LineError;
 
@@ -20,36 +20,18 @@ pub trait Robots {
 
 impl Robots for Session {
     fn count(&self) -> usize {
-        1
-    }
-
-    fn power_on(&mut self, _: usize) -> Vec<u8> {
-        Session::power_on(self)
-    }
-
-    fn handle(&mut self, _: usize, line: Result<&str, &LineError>) -> Result<Outgoing> {
-        Session::handle(self, line)
-    }
-
-    fn baud(&self, _: usize) -> u32 {
-        Session::baud(self)
-    }
-}
-
-impl Robots for Vec<Session> {
-    fn count(&self) -> usize {
-        self.len()
+        self.robot_count()
     }
 
     fn power_on(&mut self, robot: usize) -> Vec<u8> {
-        self[robot].power_on()
+        self.scene().firmware(robot).banner()
     }
 
     fn handle(&mut self, robot: usize, line: Result<&str, &LineError>) -> Result<Outgoing> {
-        self[robot].handle(line)
+        self.handle_robot(robot, line)
     }
 
     fn baud(&self, robot: usize) -> u32 {
-        self[robot].baud()
+        self.robot_baud(robot)
     }
 }

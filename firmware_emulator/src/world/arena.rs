@@ -180,6 +180,16 @@ fn groups(width: usize, height: usize, codes: &[i32]) -> Vec<Group> {
     out
 }
 
+/// A test world: an ARENA `rows` × `cols`, free but for `set` (0-based row, column, code).
+#[cfg(test)]
+pub(crate) fn test_world(rows: usize, cols: usize, set: &[(usize, usize, i32)]) -> World {
+    let mut codes = vec![0i32; rows * cols];
+    for &(r, c, v) in set {
+        codes[r * cols + c] = v;
+    }
+    from_codes("test", cols, rows, &codes).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

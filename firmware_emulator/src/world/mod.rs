@@ -32,6 +32,8 @@ mod image;
 mod surroundings;
 
 pub use arena::parse_arena;
+#[cfg(test)]
+pub(crate) use arena::test_world;
 pub use export::{ObstacleExport, RectMm};
 pub use grid::Grid;
 pub use surroundings::{Surroundings, Walls};

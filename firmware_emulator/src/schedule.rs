@@ -1,0 +1,206 @@
+//! [`Schedule`]: in which order the robots' commands reach the one world, so that a link-clock
+//! run with several clients replays bit for bit, whatever order their bytes arrive in.
+//!
+//! # The ordering rule
+//!
+//! Every robot's line has its own link clock (the link time of that line's exchanges only), so
+//! each command has a simulated time that depends on its own line alone: its **stamp**
+//! ([`Session::stamp`]). Commands are handed to the world in the order of `(stamp, robot
+//! index)`: the earliest first, and of two commands with the same stamp, the lower robot's.
+//! The world runs up to each command's stamp before the command is handled, all robots and
+//! objects together in 10 ms ticks.
+//!
+//! To know that no earlier command is still on its way, a robot's command waits until every
+//! other robot either has a command waiting (with a later stamp, or an equal stamp and a higher
+//! index) or is **idle**. A robot is idle while its port has no client, and once its line has
+//! been quiet (nothing received, no command waiting) for the serve loop's quiet period: a
+//! client that has stopped talking, or one that drives several robots from one thread and is
+//! waiting for another robot's reply, does not hold the world. An idle robot's next command is
+//! stamped no earlier than the world's time (its clock catches up).
+//!
+//! So: clients that keep their robots busy (pipelined scripts, one thread per robot answering
+//! at once) and clients that drive all robots from one thread replay exactly; a client that
+//! pauses longer than the quiet period in the middle of a run is treated as idle there, which
+//! depends on wall time. With the wall clock there is nothing to order: commands are handled as
+//! they arrive, at the wall time of their arrival.
+
+use std::collections::VecDeque;
+
+use khepera_protocol::LineError;
+
+use crate::clock::ClockMode;
+use crate::session::{line_chars, Session};
+
+/// A decoded line waiting for its turn.
+pub type Pending = Result<String, LineError>;
+
+/// The robots' waiting commands and idle flags.
+#[derive(Debug, Clone, Default)]
+pub struct Schedule {
+    queues: Vec<VecDeque<Pending>>,
+    idle: Vec<bool>,
+}
+
+impl Schedule {
+    /// A schedule for `robots` robots, all idle.
+    pub fn new(robots: usize) -> Schedule {
+        Schedule {
+            queues: vec![VecDeque::new(); robots],
+            idle: vec![true; robots],
+        }
+    }
+
+    /// Robot `k`'s client sent `line`: it waits its turn, and the robot is no longer idle.
+    pub fn push(&mut self, k: usize, line: Pending) {
+        self.queues[k].push_back(line);
+        self.idle[k] = false;
+    }
+
+    /// Marks robot `k` idle (no client, or a quiet line) or busy.
+    pub fn set_idle(&mut self, k: usize, idle: bool) {
+        self.idle[k] = idle && self.queues[k].is_empty();
+    }
+
+    /// True when robot `k` is idle.
+    pub fn is_idle(&self, k: usize) -> bool {
+        self.idle[k]
+    }
+
+    /// Commands waiting for robot `k`.
+    pub fn waiting(&self, k: usize) -> usize {
+        self.queues[k].len()
+    }
+
+    /// The next command to hand to `session`, by the ordering rule, if one may go now.
+    pub fn next(&mut self, session: &Session) -> Option<(usize, Pending)> {
+        let k = self.turn(session)?;
+        self.queues[k].pop_front().map(|line| (k, line))
+    }
+
+    fn turn(&self, session: &Session) -> Option<usize> {
+        let wall = matches!(session.clock_mode(), ClockMode::Wall { .. });
+        let stamp = |k: usize| {
+            self.queues[k]
+                .front()
+                .map(|l| session.stamp(k, line_chars(l.as_deref())))
+        };
+        let heads: Vec<Option<u64>> = (0..self.queues.len()).map(stamp).collect();
+        let (k, _) = heads
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| s.map(|s| (k, s)))
+            .min_by_key(|&(k, s)| (s, k))?;
+        let clear = wall || (0..heads.len()).all(|j| j == k || heads[j].is_some() || self.idle[j]);
+        clear.then_some(k)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::firmware::FirmwareConfig;
+    use crate::scene::Scene;
+    use crate::session::SessionConfig;
+    use crate::world::test_world;
+
+    /// Three robots side by side, 80 mm apart (10 mm between their bodies), facing +y.
+    fn session() -> Session {
+        let world = test_world(
+            300,
+            400,
+            &[(200, 120, -90), (200, 200, -90), (200, 280, -90)],
+        );
+        let scene = Scene::new(world, FirmwareConfig::default(), 3, 4).unwrap();
+        Session::with_scene(scene, &SessionConfig::default())
+    }
+
+    fn scripts() -> Vec<Vec<&'static str>> {
+        vec![
+            vec!["D,10,10", "N", "H", "N", "E", "N", "H"],
+            vec!["D,-6,3", "H", "N", "N", "K", "N"],
+            vec!["C,-500,800", "N", "N", "N", "H", "N", "N", "N"],
+        ]
+    }
+
+    /// Feeds the scripts in the given arrival order (robot indices), all clients busy until
+    /// their script ends; returns each robot's replies.
+    fn run(arrival: &[usize]) -> Vec<Vec<u8>> {
+        let mut s = session();
+        let mut sched = Schedule::new(3);
+        for k in 0..3 {
+            sched.set_idle(k, false); // three clients, connected and busy from the start
+        }
+        let mut next = [0usize; 3];
+        let mut replies = vec![Vec::new(); 3];
+        let scripts = scripts();
+        for &k in arrival {
+            if let Some(line) = scripts[k].get(next[k]) {
+                sched.push(k, Ok(line.to_string()));
+                next[k] += 1;
+            }
+            if next[k] == scripts[k].len() {
+                sched.set_idle(k, true); // the client is done: it will go quiet
+            }
+            while let Some((r, line)) = sched.next(&s) {
+                replies[r].extend(s.handle_robot(r, line.as_deref()).unwrap().bytes);
+                if next[r] == scripts[r].len() {
+                    sched.set_idle(r, true);
+                }
+            }
+        }
+        assert!((0..3).all(|k| sched.waiting(k) == 0), "all handled");
+        replies
+    }
+
+    #[test]
+    fn any_arrival_order_gives_the_same_replies() {
+        let lengths = scripts().iter().map(Vec::len).collect::<Vec<_>>();
+        let round_robin: Vec<usize> = (0..8).flat_map(|_| 0..3).collect();
+        let mut bursts = Vec::new();
+        for k in [2, 0, 1] {
+            bursts.extend(std::iter::repeat_n(k, lengths[k]));
+        }
+        let mut mixed = Vec::new();
+        for i in 0..30usize {
+            mixed.push((i * 7 + i / 3) % 3);
+        }
+        mixed.extend([0, 1, 2].iter().flat_map(|&k| std::iter::repeat_n(k, 8)));
+        let reference = run(&round_robin);
+        assert_eq!(run(&bursts), reference);
+        assert_eq!(run(&mixed), reference);
+        assert!(reference.iter().all(|r| !r.is_empty()));
+        assert_ne!(
+            arrival_order(&bursts),
+            reference,
+            "the rule is what makes them agree"
+        );
+    }
+
+    /// The same scripts handled as they arrive, without the schedule.
+    fn arrival_order(arrival: &[usize]) -> Vec<Vec<u8>> {
+        let mut s = session();
+        let mut next = [0usize; 3];
+        let mut replies = vec![Vec::new(); 3];
+        for &k in arrival {
+            if let Some(line) = scripts()[k].get(next[k]) {
+                replies[k].extend(s.handle_robot(k, Ok(line)).unwrap().bytes);
+                next[k] += 1;
+            }
+        }
+        replies
+    }
+
+    #[test]
+    fn a_robot_with_a_busy_client_holds_the_others_until_it_is_idle() {
+        let s = session();
+        let mut sched = Schedule::new(3);
+        sched.push(0, Ok("N".into()));
+        sched.set_idle(1, false);
+        assert!(
+            sched.next(&s).is_none(),
+            "robot 2 may still send an earlier command"
+        );
+        sched.set_idle(1, true);
+        assert_eq!(sched.next(&s).map(|(k, _)| k), Some(0));
+    }
+}
