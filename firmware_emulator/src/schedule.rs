@@ -26,18 +26,13 @@
 
 use std::collections::VecDeque;
 
-use khepera_protocol::LineError;
-
 use crate::clock::ClockMode;
-use crate::session::{line_chars, Session};
+use crate::session::Session;
 
-/// A decoded line waiting for its turn.
-pub type Pending = Result<String, LineError>;
-
-/// The robots' waiting commands and idle flags.
+/// The robots' waiting commands (their lengths, in arrival order) and idle flags.
 #[derive(Debug, Clone, Default)]
 pub struct Schedule {
-    queues: Vec<VecDeque<Pending>>,
+    waiting: Vec<VecDeque<usize>>,
     idle: Vec<bool>,
 }
 
@@ -45,20 +40,27 @@ impl Schedule {
     /// A schedule for `robots` robots, all idle.
     pub fn new(robots: usize) -> Schedule {
         Schedule {
-            queues: vec![VecDeque::new(); robots],
+            waiting: vec![VecDeque::new(); robots],
             idle: vec![true; robots],
         }
     }
 
-    /// Robot `k`'s client sent `line`: it waits its turn, and the robot is no longer idle.
-    pub fn push(&mut self, k: usize, line: Pending) {
-        self.queues[k].push_back(line);
+    /// A command of `chars` characters (terminator included) has arrived for robot `k`: it
+    /// waits its turn, and the robot is no longer idle.
+    pub fn arrive(&mut self, k: usize, chars: usize) {
+        self.waiting[k].push_back(chars);
         self.idle[k] = false;
     }
 
-    /// Marks robot `k` idle (no client, or a quiet line) or busy.
+    /// Robot `k`'s first waiting command has been handled.
+    pub fn handled(&mut self, k: usize) {
+        self.waiting[k].pop_front();
+    }
+
+    /// Marks robot `k` idle (no client, or a quiet line) or busy; a robot with commands
+    /// waiting is never idle.
     pub fn set_idle(&mut self, k: usize, idle: bool) {
-        self.idle[k] = idle && self.queues[k].is_empty();
+        self.idle[k] = idle && self.waiting[k].is_empty();
     }
 
     /// True when robot `k` is idle.
@@ -68,30 +70,31 @@ impl Schedule {
 
     /// Commands waiting for robot `k`.
     pub fn waiting(&self, k: usize) -> usize {
-        self.queues[k].len()
+        self.waiting[k].len()
     }
 
-    /// The next command to hand to `session`, by the ordering rule, if one may go now.
-    pub fn next(&mut self, session: &Session) -> Option<(usize, Pending)> {
-        let k = self.turn(session)?;
-        self.queues[k].pop_front().map(|line| (k, line))
-    }
-
-    fn turn(&self, session: &Session) -> Option<usize> {
-        let wall = matches!(session.clock_mode(), ClockMode::Wall { .. });
-        let stamp = |k: usize| {
-            self.queues[k]
-                .front()
-                .map(|l| session.stamp(k, line_chars(l.as_deref())))
-        };
-        let heads: Vec<Option<u64>> = (0..self.queues.len()).map(stamp).collect();
+    /// The robot whose first waiting command goes next by the ordering rule, if one may go now.
+    pub fn turn(&self, session: &Session) -> Option<usize> {
+        let heads: Vec<Option<u64>> = self
+            .waiting
+            .iter()
+            .enumerate()
+            .map(|(k, q)| q.front().map(|&chars| session.stamp(k, chars)))
+            .collect();
         let (k, _) = heads
             .iter()
             .enumerate()
             .filter_map(|(k, s)| s.map(|s| (k, s)))
             .min_by_key(|&(k, s)| (s, k))?;
+        let wall = matches!(session.clock_mode(), ClockMode::Wall { .. });
         let clear = wall || (0..heads.len()).all(|j| j == k || heads[j].is_some() || self.idle[j]);
         clear.then_some(k)
+    }
+
+    /// True when robot `k`'s first waiting command may be handled now. With the wall clock any
+    /// robot may go at any time.
+    pub fn may_go(&self, session: &Session, k: usize) -> bool {
+        matches!(session.clock_mode(), ClockMode::Wall { .. }) || self.turn(session) == Some(k)
     }
 }
 
@@ -131,18 +134,23 @@ mod tests {
             sched.set_idle(k, false); // three clients, connected and busy from the start
         }
         let mut next = [0usize; 3];
+        let mut queues = vec![std::collections::VecDeque::new(); 3];
         let mut replies = vec![Vec::new(); 3];
         let scripts = scripts();
         for &k in arrival {
             if let Some(line) = scripts[k].get(next[k]) {
-                sched.push(k, Ok(line.to_string()));
+                sched.arrive(k, line.len() + 1);
+                queues[k].push_back(*line);
                 next[k] += 1;
             }
             if next[k] == scripts[k].len() {
                 sched.set_idle(k, true); // the client is done: it will go quiet
             }
-            while let Some((r, line)) = sched.next(&s) {
-                replies[r].extend(s.handle_robot(r, line.as_deref()).unwrap().bytes);
+            while let Some(r) = sched.turn(&s) {
+                assert!(sched.may_go(&s, r));
+                let line = queues[r].pop_front().unwrap();
+                replies[r].extend(s.handle_robot(r, Ok(line)).unwrap().bytes);
+                sched.handled(r);
                 if next[r] == scripts[r].len() {
                     sched.set_idle(r, true);
                 }
@@ -194,13 +202,14 @@ mod tests {
     fn a_robot_with_a_busy_client_holds_the_others_until_it_is_idle() {
         let s = session();
         let mut sched = Schedule::new(3);
-        sched.push(0, Ok("N".into()));
+        sched.arrive(0, 2);
         sched.set_idle(1, false);
         assert!(
-            sched.next(&s).is_none(),
+            !sched.may_go(&s, 0),
             "robot 2 may still send an earlier command"
         );
         sched.set_idle(1, true);
-        assert_eq!(sched.next(&s).map(|(k, _)| k), Some(0));
+        assert!(sched.may_go(&s, 0));
+        assert!(!sched.is_idle(0) && sched.waiting(0) == 1);
     }
 }
