@@ -25,9 +25,16 @@
 //! they arrive, at the wall time of their arrival.
 
 use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use khepera_protocol::LineError;
 
 use crate::clock::ClockMode;
-use crate::session::Session;
+use crate::error::Result;
+use crate::session::{line_chars, Outgoing, Session};
+
+/// Default quiet period after which a robot's line counts as idle.
+pub const DEFAULT_QUIET: Duration = Duration::from_millis(50);
 
 /// The robots' waiting commands (their lengths, in arrival order) and idle flags.
 #[derive(Debug, Clone, Default)]
@@ -95,6 +102,78 @@ impl Schedule {
     /// robot may go at any time.
     pub fn may_go(&self, session: &Session, k: usize) -> bool {
         matches!(session.clock_mode(), ClockMode::Wall { .. }) || self.turn(session) == Some(k)
+    }
+}
+
+/// A [`Session`] behind the ordering rule, with the quiet periods measured in wall time: what
+/// the serve loop drives.
+#[derive(Debug)]
+pub struct Fleet {
+    session: Session,
+    schedule: Schedule,
+    quiet: Duration,
+    last: Vec<Option<Instant>>,
+}
+
+impl Fleet {
+    /// `session`'s robots, a line counting as idle after `quiet` without traffic (and before
+    /// its first command).
+    pub fn new(session: Session, quiet: Duration) -> Fleet {
+        let n = session.robot_count();
+        Fleet {
+            session,
+            schedule: Schedule::new(n),
+            quiet,
+            last: vec![None; n],
+        }
+    }
+
+    /// The session.
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// The session, to change it.
+    pub fn session_mut(&mut self) -> &mut Session {
+        &mut self.session
+    }
+
+    /// A line for robot `k` has arrived at `now` (it waits in the serve loop until
+    /// [`Fleet::may_go`]).
+    pub fn arrived(&mut self, k: usize, line: std::result::Result<&str, &LineError>, now: Instant) {
+        self.schedule.arrive(k, line_chars(line));
+        self.last[k] = Some(now);
+    }
+
+    /// True when robot `k`'s first waiting line may be handled at `now`.
+    pub fn may_go(&mut self, k: usize, now: Instant) -> bool {
+        for j in 0..self.last.len() {
+            let quiet = self.last[j].is_none_or(|t| now.saturating_duration_since(t) >= self.quiet);
+            self.schedule.set_idle(j, quiet);
+        }
+        self.schedule.may_go(&self.session, k)
+    }
+
+    /// Robot `k` handles its first waiting line at `now`.
+    pub fn handle(
+        &mut self,
+        k: usize,
+        line: std::result::Result<&str, &LineError>,
+        now: Instant,
+    ) -> Result<Outgoing> {
+        let out = self.session.handle_robot(k, line)?;
+        self.schedule.handled(k);
+        self.last[k] = Some(now);
+        Ok(out)
+    }
+
+    /// When a line that is busy now goes quiet (the earliest), so that a command held back for
+    /// it can be looked at again.
+    pub fn wake_at(&self) -> Option<Instant> {
+        (0..self.last.len())
+            .filter(|&j| self.schedule.waiting(j) == 0)
+            .filter_map(|j| self.last[j].map(|t| t + self.quiet))
+            .min()
     }
 }
 
@@ -196,6 +275,25 @@ mod tests {
             }
         }
         replies
+    }
+
+    #[test]
+    fn a_fleet_holds_a_command_until_the_other_line_goes_quiet() {
+        let t0 = Instant::now();
+        let quiet = Duration::from_millis(50);
+        let mut f = Fleet::new(session(), quiet);
+        f.arrived(1, Ok("H"), t0); // robot 2 talks, then its client thinks
+        assert!(f.may_go(1, t0));
+        f.handle(1, Ok("H"), t0).unwrap();
+        f.arrived(0, Ok("N"), t0);
+        let later = t0 + Duration::from_millis(10);
+        assert!(
+            !f.may_go(0, later),
+            "robot 2 may still send an earlier command"
+        );
+        assert_eq!(f.wake_at(), Some(t0 + quiet));
+        assert!(f.may_go(0, t0 + quiet), "robot 2's line went quiet");
+        assert_eq!(f.handle(0, Ok("N"), t0 + quiet).unwrap().bytes[..2], *b"n,");
     }
 
     #[test]

@@ -272,7 +272,8 @@ impl Scene {
         for i in 0..reach.len() {
             for j in i + 1..reach.len() {
                 let (a, b) = (reach[i], reach[j]);
-                if (a.0 - b.0).hypot(a.1 - b.1) <= a.2 + b.2 {
+                let r = a.2 + b.2;
+                if (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2) <= r * r {
                     alone[i] = false;
                     alone[j] = false;
                 }
