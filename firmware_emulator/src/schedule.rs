@@ -113,6 +113,8 @@ pub struct Fleet {
     schedule: Schedule,
     quiet: Duration,
     last: Vec<Option<Instant>>,
+    held: Vec<bool>,
+    progressed: bool,
 }
 
 impl Fleet {
@@ -125,6 +127,8 @@ impl Fleet {
             schedule: Schedule::new(n),
             quiet,
             last: vec![None; n],
+            held: vec![false; n],
+            progressed: false,
         }
     }
 
@@ -147,11 +151,14 @@ impl Fleet {
 
     /// True when robot `k`'s first waiting line may be handled at `now`.
     pub fn may_go(&mut self, k: usize, now: Instant) -> bool {
+        self.progressed = false;
         for j in 0..self.last.len() {
             let quiet = self.last[j].is_none_or(|t| now.saturating_duration_since(t) >= self.quiet);
             self.schedule.set_idle(j, quiet);
         }
-        self.schedule.may_go(&self.session, k)
+        let go = self.schedule.may_go(&self.session, k);
+        self.held[k] = !go;
+        go
     }
 
     /// Robot `k` handles its first waiting line at `now`.
@@ -164,12 +171,21 @@ impl Fleet {
         let out = self.session.handle_robot(k, line)?;
         self.schedule.handled(k);
         self.last[k] = Some(now);
+        self.held[k] = false;
+        self.progressed = self.held.iter().any(|&h| h);
         Ok(out)
     }
 
-    /// When a line that is busy now goes quiet (the earliest), so that a command held back for
-    /// it can be looked at again.
+    /// When a command held back should be looked at again: at once when another robot's
+    /// command was handled since, else when the first busy line goes quiet; `None` when nothing
+    /// is held back.
     pub fn wake_at(&self) -> Option<Instant> {
+        if !self.held.iter().any(|&h| h) {
+            return None;
+        }
+        if self.progressed {
+            return Some(Instant::now());
+        }
         (0..self.last.len())
             .filter(|&j| self.schedule.waiting(j) == 0)
             .filter_map(|j| self.last[j].map(|t| t + self.quiet))
@@ -293,6 +309,7 @@ mod tests {
         );
         assert_eq!(f.wake_at(), Some(t0 + quiet));
         assert!(f.may_go(0, t0 + quiet), "robot 2's line went quiet");
+        assert_eq!(f.wake_at(), None, "nothing held back");
         assert_eq!(f.handle(0, Ok("N"), t0 + quiet).unwrap().bytes[..2], *b"n,");
     }
 

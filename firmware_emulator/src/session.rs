@@ -149,9 +149,14 @@ impl Session {
         self.lines[k].baud
     }
 
-    /// The power-on banner.
+    /// Robot 1's power-on banner.
     pub fn power_on(&mut self) -> Vec<u8> {
-        self.scene.firmware(0).banner()
+        self.power_on_robot(0)
+    }
+
+    /// Robot `k`'s power-on banner.
+    pub fn power_on_robot(&mut self, k: usize) -> Vec<u8> {
+        self.scene.firmware(k).banner()
     }
 
     /// The simulated time at which robot `k` would handle a command of `chars` characters
