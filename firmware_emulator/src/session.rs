@@ -268,6 +268,31 @@ mod tests {
     }
 
     #[test]
+    fn with_the_wall_clock_one_robot_s_command_moves_the_world_for_all() {
+        let scene = Scene::new(
+            World::load("empty").unwrap(),
+            FirmwareConfig::default(),
+            2,
+            3,
+        )
+        .unwrap();
+        let config = SessionConfig {
+            clock: ClockMode::Wall { scale: 10.0 },
+            ..SessionConfig::default()
+        };
+        let mut s = Session::with_scene(scene, &config);
+        let start = s.scene().firmware(1).pose();
+        s.handle_robot(1, Ok("D,-10,-10")).unwrap(); // robot 2 backs away from the top wall
+        std::thread::sleep(Duration::from_millis(100)); // a simulated second at 10 ×
+        s.handle_robot(0, Ok("H")).unwrap(); // robot 1 talks; robot 2 has driven on
+        let p = s.scene().firmware(1).pose();
+        let moved = (p.x - start.x).hypot(p.y - start.y);
+        assert!(s.scene().now() >= 1_000_000_000, "{}", s.scene().now());
+        assert!(moved > 75.0, "robot 2 moved {moved} mm"); // 80 mm/s
+        assert_eq!(s.handle_robot(1, Ok("E")).unwrap().bytes, b"e,-10,-10\r\n");
+    }
+
+    #[test]
     fn a_restart_fault_prints_the_banner_instead_of_the_reply() {
         let mut s = session(Some("restart=1"));
         let out = s.handle(Ok("B")).unwrap();
