@@ -24,7 +24,7 @@ impl Robots for Session {
     }
 
     fn power_on(&mut self, robot: usize) -> Vec<u8> {
-        self.scene().firmware(robot).banner()
+        self.power_on_robot(robot)
     }
 
     fn handle(&mut self, robot: usize, line: Result<&str, &LineError>) -> Result<Outgoing> {
