@@ -1,12 +1,15 @@
 //! The command line (the contract of issue 3, item 9) and what each form runs.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::net::{SocketAddr, TcpListener};
+use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use khepera_emulator::clock::ClockMode;
 use khepera_emulator::faults::FaultSpec;
 use khepera_emulator::firmware::{Firmware, FirmwareConfig};
+use khepera_emulator::scene::Scene;
+use khepera_emulator::schedule::Fleet;
 use khepera_emulator::session::{Session, SessionConfig};
 use khepera_emulator::shell::tcp::TcpPolicy;
 use khepera_emulator::shell::{self, Pty, ServeOptions, SymLink};
@@ -119,6 +122,8 @@ pub enum ClockArg {
 pub const MIN_TIME_SCALE: f64 = 1e-3;
 /// Fastest `--time-scale` accepted (a 10 ms control tick every 10 µs of real time).
 pub const MAX_TIME_SCALE: f64 = 1e3;
+/// Most robots `--robots` accepts (one pty each).
+pub const MAX_ROBOTS: usize = 256;
 
 /// Options of the robot server.
 #[derive(Debug, Args)]
@@ -127,9 +132,19 @@ pub struct RunArgs {
     #[arg(long, value_name = "NAME|FILE", default_value = "empty")]
     pub world: String,
     /// Publish a symlink to the pty slave here (replaced atomically, removed on exit). A link
-    /// another live emulator serves is refused; one whose target is gone is taken over.
+    /// another live emulator serves is refused; one whose target is gone is taken over. With
+    /// several robots, robot k's link is PATH-k (k from 1).
     #[arg(long, value_name = "PATH")]
     pub link: Option<PathBuf>,
+    /// Robots in the world, one pty each: the first on the world's ARENA start cells in
+    /// row-major order, the others on an 80 mm lattice [default: one per start cell, at least
+    /// one].
+    #[arg(long, value_name = "N")]
+    pub robots: Option<usize>,
+    /// With several robots and --clock link, a robot's line counts as idle after this long
+    /// without traffic (the ordering rule of docs/emulator.md; 1..=60000).
+    #[arg(long, value_name = "MS", default_value_t = 50)]
+    pub quiet_ms: u64,
     /// Take --link over even when another live emulator serves it.
     #[arg(long)]
     pub force: bool,
@@ -166,7 +181,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "SPEC")]
     pub faults: Option<String>,
     /// Also serve the firmware over TCP at ADDR (a bare port means 127.0.0.1:PORT; loopback
-    /// only unless --allow-remote).
+    /// only unless --allow-remote); with several robots, robot k at PORT + k − 1.
     #[arg(long, value_name = "ADDR")]
     pub tcp: Option<String>,
     /// Let --tcp listen on an address beyond loopback (anyone who reaches it drives the robot).
@@ -408,13 +423,28 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
         world.width_mm(),
         world.height_mm()
     );
+    let count = args.robots.unwrap_or(world.starts().len().max(1));
+    if !(1..=MAX_ROBOTS).contains(&count) {
+        return Err(usage(format!(
+            "--robots {count} is not in 1..={MAX_ROBOTS}"
+        )));
+    }
+    if !(1..=60_000).contains(&args.quiet_ms) {
+        return Err(usage(format!(
+            "--quiet-ms {} is not in 1..=60000",
+            args.quiet_ms
+        )));
+    }
     let truth = args
         .truth
         .as_deref()
-        .map(|p| TruthWriter::create(p, &world))
+        .map(|p| TruthWriter::for_robots(p, &world, count))
         .transpose()?;
-    let firmware = Firmware::new(world, config, seed);
-    let mut session = Session::new(firmware, &session_config);
+    let mut session = if count == 1 {
+        Session::new(Firmware::new(world, config, seed), &session_config)
+    } else {
+        Session::with_scene(Scene::new(world, config, count, seed)?, &session_config)
+    };
     if let Some(t) = truth {
         session = session.with_truth(t);
     }
@@ -436,25 +466,24 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
             args.idle_timeout
         )));
     }
-    let listener = addr.map(shell::tcp::listen).transpose()?;
+    let listeners = match addr {
+        Some(a) => tcp_listeners(a, count)?,
+        None => Vec::new(),
+    };
     shell::install_stop_handlers()?;
-    let pty = Pty::open(args.baud)?;
-    let link = args
-        .link
-        .as_deref()
-        .map(|p| SymLink::publish(p, pty.path(), args.force))
-        .transpose()?;
-    {
-        let mut out = std::io::stdout().lock();
-        let _ = writeln!(out, "{}", pty.path().display());
-        if let Some(l) = &listener {
-            if let Ok(a) = l.local_addr() {
-                let _ = writeln!(out, "tcp {a}");
-            }
-        }
-        let _ = out.flush();
-    }
-    if let Some(l) = &link {
+    let ptys = (0..count)
+        .map(|_| Pty::open(args.baud))
+        .collect::<Result<Vec<_>, _>>()?;
+    let links = ptys
+        .iter()
+        .enumerate()
+        .filter_map(|(k, pty)| {
+            let path = link_path(args.link.as_deref()?, k, count);
+            Some(SymLink::publish(&path, pty.path(), args.force))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    print_ports(&ptys, &links, &listeners);
+    for (l, pty) in links.iter().zip(&ptys) {
         log::info!("link {} -> {}", l.path().display(), pty.path().display());
     }
     let options = ServeOptions {
@@ -467,7 +496,69 @@ fn serve(args: RunArgs) -> Result<(), Failure> {
                 .then(|| std::time::Duration::from_secs(args.idle_timeout)),
         },
     };
-    let result = shell::serve_session(&mut session, pty, listener, options);
-    drop(link);
+    let mut listeners = listeners.into_iter();
+    let ports = ptys
+        .into_iter()
+        .map(|pty| shell::Link {
+            pty,
+            tcp: listeners.next(),
+        })
+        .collect();
+    let quiet = std::time::Duration::from_millis(args.quiet_ms);
+    let result = shell::serve(&mut Fleet::new(session, quiet), ports, options);
+    drop(links);
     result.map_err(Failure::from)
+}
+
+/// Robot `k`'s (0-based) link: `path` itself for a lone robot, else `path-(k + 1)`.
+fn link_path(path: &Path, k: usize, count: usize) -> PathBuf {
+    if count == 1 {
+        return path.to_path_buf();
+    }
+    let mut name = path.as_os_str().to_owned();
+    name.push(format!("-{}", k + 1));
+    PathBuf::from(name)
+}
+
+/// One listener per robot: robot k at `addr`'s port + k (each at a free port of its own when
+/// the port is 0).
+fn tcp_listeners(addr: SocketAddr, count: usize) -> Result<Vec<TcpListener>, Failure> {
+    let first = addr.port();
+    if first != 0 && usize::from(first) + count - 1 > usize::from(u16::MAX) {
+        return Err(usage(format!(
+            "--tcp {addr}: {count} robots need ports {first}..={}, beyond 65535",
+            usize::from(first) + count - 1
+        )));
+    }
+    (0..count)
+        .map(|k| {
+            let port = if first == 0 { 0 } else { first + k as u16 };
+            shell::tcp::listen(SocketAddr::new(addr.ip(), port)).map_err(Failure::from)
+        })
+        .collect()
+}
+
+/// Stdout: a lone robot's pty path (and `tcp ADDR`); with several robots one line
+/// `robot K PTY [LINK]` each, then `tcp K ADDR` each.
+fn print_ports(ptys: &[Pty], links: &[SymLink], listeners: &[TcpListener]) {
+    let mut out = std::io::stdout().lock();
+    let addr = |l: &TcpListener| l.local_addr().map(|a| a.to_string()).unwrap_or_default();
+    if ptys.len() == 1 {
+        let _ = writeln!(out, "{}", ptys[0].path().display());
+        for l in listeners {
+            let _ = writeln!(out, "tcp {}", addr(l));
+        }
+    } else {
+        for (k, pty) in ptys.iter().enumerate() {
+            let link = links
+                .get(k)
+                .map(|l| format!(" {}", l.path().display()))
+                .unwrap_or_default();
+            let _ = writeln!(out, "robot {} {}{link}", k + 1, pty.path().display());
+        }
+        for (k, l) in listeners.iter().enumerate() {
+            let _ = writeln!(out, "tcp {} {}", k + 1, addr(l));
+        }
+    }
+    let _ = out.flush();
 }

@@ -12,16 +12,18 @@
 //!
 //! To know that no earlier command is still on its way, a robot's command waits until every
 //! other robot either has a command waiting (with a later stamp, or an equal stamp and a higher
-//! index) or is **idle**. A robot is idle while its port has no client, and once its line has
-//! been quiet (nothing received, no command waiting) for the serve loop's quiet period: a
-//! client that has stopped talking, or one that drives several robots from one thread and is
+//! index) or is **idle**. A robot is idle until a host opens its port, and once its line has
+//! been quiet (no host opened it, nothing received, no command waiting, the last reply's last
+//! character sent) for the quiet period (`khepera-emu --quiet-ms`, default 50 ms), as a port
+//! without a client is: a client that has stopped talking, or one that drives several robots from one thread and is
 //! waiting for another robot's reply, does not hold the world. An idle robot's next command is
 //! stamped no earlier than the world's time (its clock catches up).
 //!
 //! So: clients that keep their robots busy (pipelined scripts, one thread per robot answering
-//! at once) and clients that drive all robots from one thread replay exactly; a client that
-//! pauses longer than the quiet period in the middle of a run is treated as idle there, which
-//! depends on wall time. With the wall clock there is nothing to order: commands are handled as
+//! at once) and clients that drive all robots from one thread replay exactly, provided each
+//! sends its first command within the quiet period of opening its port (open all ports first);
+//! a client that pauses longer than the quiet period in the middle of a run is treated as idle
+//! there, which depends on wall time. With the wall clock there is nothing to order: commands are handled as
 //! they arrive, at the wall time of their arrival.
 
 use std::collections::VecDeque;
@@ -62,6 +64,18 @@ impl Schedule {
     /// Robot `k`'s first waiting command has been handled.
     pub fn handled(&mut self, k: usize) {
         self.waiting[k].pop_front();
+    }
+
+    /// A command of `chars` characters for robot `k` has been handled: the first waiting one of
+    /// that length (two hosts on one robot's line may be served out of arrival order), else the
+    /// first.
+    pub fn handled_chars(&mut self, k: usize, chars: usize) {
+        match self.waiting[k].iter().position(|&c| c == chars) {
+            Some(i) => {
+                self.waiting[k].remove(i);
+            }
+            None => self.handled(k),
+        }
     }
 
     /// Marks robot `k` idle (no client, or a quiet line) or busy; a robot with commands
@@ -119,7 +133,7 @@ pub struct Fleet {
 
 impl Fleet {
     /// `session`'s robots, a line counting as idle after `quiet` without traffic (and before
-    /// its first command).
+    /// a host opens it).
     pub fn new(session: Session, quiet: Duration) -> Fleet {
         let n = session.robot_count();
         Fleet {
@@ -169,11 +183,17 @@ impl Fleet {
         now: Instant,
     ) -> Result<Outgoing> {
         let out = self.session.handle_robot(k, line)?;
-        self.schedule.handled(k);
-        self.last[k] = Some(now);
+        self.schedule.handled_chars(k, line_chars(line));
+        self.last[k] = Some(self.last[k].map_or(now, |t| t.max(now)));
         self.held[k] = false;
         self.progressed = self.held.iter().any(|&h| h);
         Ok(out)
+    }
+
+    /// Robot `k`'s line is busy until `at` (a host opened its port, or its reply is still on
+    /// its way until then): its quiet period starts no earlier.
+    pub fn busy_until(&mut self, k: usize, at: Instant) {
+        self.last[k] = Some(self.last[k].map_or(at, |t| t.max(at)));
     }
 
     /// When a command held back should be looked at again: at once when another robot's

@@ -5,6 +5,11 @@
 //! hold) and one character time, each next one a character time later (spec 7, "Link timing").
 //! Without pacing only the fault hold is waited. Nothing here sleeps: the serve loop asks
 //! [`Channel::next_due`] and calls [`Channel::step`] when that time has come.
+//!
+//! Every decoded line is announced to the robots ([`Robots::arrived`]) and handed over only when
+//! [`Robots::may_go`] says its turn has come (several robots in one world, [`crate::schedule`]);
+//! a line held back makes the channel wait for the next step instead of being due, and its
+//! reply is timed from when it was handled.
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
@@ -28,6 +33,7 @@ pub trait Wire {
 struct Pending {
     line: Result<String, LineError>,
     at: Instant,
+    announced: bool,
 }
 
 /// One host's line to robot `robot`.
@@ -42,6 +48,7 @@ pub struct Channel {
     byte_time: Duration,
     rx_free: Instant,
     tx_free: Instant,
+    held: bool,
 }
 
 fn char_time(baud: u32) -> Duration {
@@ -61,6 +68,7 @@ impl Channel {
             byte_time: Duration::ZERO,
             rx_free: now,
             tx_free: now,
+            held: false,
         }
     }
 
@@ -94,14 +102,26 @@ impl Channel {
             self.pending.push_back(Pending {
                 line,
                 at: self.rx_free,
+                announced: false,
             });
         }
     }
 
-    /// When [`Channel::step`] next has something to do, if ever.
+    /// When [`Channel::step`] next has something to do, if ever (a line held back waits for the
+    /// robots' [`Robots::wake_at`]).
     pub fn next_due(&self) -> Option<Instant> {
-        self.next_byte
-            .or_else(|| self.pending.front().map(|p| p.at.max(self.tx_free)))
+        self.next_byte.or_else(|| {
+            let p = self.pending.front().filter(|_| !self.held)?;
+            Some(p.at.max(self.tx_free))
+        })
+    }
+
+    /// Tells the robots about the lines decoded since the last call.
+    fn announce(&mut self, robots: &mut dyn Robots, now: Instant) {
+        for p in self.pending.iter_mut().filter(|p| !p.announced) {
+            robots.arrived(self.robot, p.line.as_deref(), now);
+            p.announced = true;
+        }
     }
 
     /// Does everything due by `now`: hands the firmware the commands whose turn has come and
@@ -112,6 +132,8 @@ impl Channel {
         robots: &mut dyn Robots,
         wire: &mut dyn Wire,
     ) -> Result<()> {
+        self.announce(robots, now);
+        let was_held = std::mem::take(&mut self.held);
         loop {
             if let Some(at) = self.next_byte {
                 if at > now {
@@ -140,6 +162,12 @@ impl Channel {
             if ready > now {
                 return Ok(());
             }
+            if !robots.may_go(self.robot, now) {
+                self.held = true;
+                return Ok(());
+            }
+            // A line that waited its turn is handled now, not when it arrived.
+            let ready = if was_held { now } else { ready };
             let Some(p) = self.pending.pop_front() else {
                 return Ok(());
             };
@@ -159,6 +187,7 @@ impl Channel {
             } else {
                 wire.shape(out.bytes, out.baud)
             };
+            robots.reply_ends(self.robot, base + step * chars);
             if shaped.is_empty() {
                 self.tx_free = base + step * chars;
                 continue;
@@ -173,6 +202,8 @@ impl Channel {
     /// are dropped. Commands that had arrived are still executed (the robot received them),
     /// their replies lost.
     pub fn hang_up(&mut self, robots: &mut dyn Robots) -> Result<()> {
+        self.announce(robots, Instant::now());
+        self.held = false;
         while let Some(p) = self.pending.pop_front() {
             robots.handle(self.robot, p.line.as_deref())?;
         }
@@ -187,6 +218,7 @@ impl Channel {
 mod tests {
     use super::*;
     use crate::firmware::{Firmware, FirmwareConfig};
+    use crate::schedule::Fleet;
     use crate::session::{Session, SessionConfig};
     use crate::world::World;
 
@@ -293,5 +325,36 @@ mod tests {
         ch.receive(b"H\n", 9600, t0);
         let text: Vec<u8> = run(&mut ch, &mut s).iter().map(|g| g.1).collect();
         assert_eq!(text, b"h,5,5\r\n");
+    }
+
+    #[test]
+    fn a_line_held_back_for_its_turn_is_not_due_and_goes_once_the_other_line_is_quiet() {
+        let scene = crate::scene::Scene::new(
+            World::load("empty").unwrap(),
+            FirmwareConfig::default(),
+            2,
+            1,
+        )
+        .unwrap();
+        let quiet = Duration::from_millis(50);
+        let mut fleet = Fleet::new(Session::with_scene(scene, &SessionConfig::default()), quiet);
+        let t0 = Instant::now();
+        Robots::opened(&mut fleet, 1, t0); // robot 2's host may send an earlier command
+        let mut ch = Channel::new(0, false, t0);
+        ch.receive(b"H\n", 9600, t0);
+        let mut rec = Recorder {
+            at: Some(t0),
+            ..Recorder::default()
+        };
+        ch.step(t0, &mut fleet, &mut rec).unwrap();
+        assert!(rec.got.is_empty(), "held back");
+        assert_eq!(ch.next_due(), None, "not due: the loop waits for wake_at");
+        assert_eq!(Robots::wake_at(&fleet), Some(t0 + quiet));
+        let later = t0 + quiet;
+        rec.at = Some(later);
+        ch.step(later, &mut fleet, &mut rec).unwrap();
+        let text: Vec<u8> = rec.got.iter().map(|g| g.1).collect();
+        assert_eq!(text, b"h,0,0\r\n");
+        assert!(rec.got.iter().all(|g| g.0 == later), "timed from its turn");
     }
 }

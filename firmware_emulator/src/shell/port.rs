@@ -132,9 +132,11 @@ impl PtyPort {
                 PortChange::Wrote => wrote = true,
                 PortChange::Opened { first: false } => {
                     log::info!("pty: another client opened the port");
+                    robots.opened(self.channel.robot(), now);
                 }
                 PortChange::Opened { first: true } => {
                     log::info!("pty: a client opened the port");
+                    robots.opened(self.channel.robot(), now);
                     self.wire.open = false;
                     self.settle_earlier(robots, buf, now, std::mem::take(&mut wrote))?;
                     self.wire.open = true;

@@ -84,7 +84,7 @@ pub fn serve_while(
     let mut clients: Vec<Client> = Vec::new();
     let mut buf = vec![0u8; READ_CHUNK];
     while running() {
-        let wait = next_wait(&ports, &clients);
+        let wait = next_wait(&ports, &clients, robots.wake_at());
         let ready = wait_for_input(&ports, &listeners, &clients, wait)?;
         let now = Instant::now();
         for port in &mut ports {
@@ -97,7 +97,7 @@ pub fn serve_while(
         }
         for (&(robot, ref l), &readable) in listeners.iter().zip(&ready.listeners) {
             if readable {
-                accept(l, robot, &options, &mut clients);
+                accept(l, robot, &options, &mut clients, robots);
             }
         }
         for (c, &readable) in clients.iter_mut().zip(&ready.clients) {
@@ -148,12 +148,15 @@ fn extract_dead(clients: &mut Vec<Client>) -> Vec<Client> {
     dead
 }
 
-fn next_wait(ports: &[PtyPort], clients: &[Client]) -> Duration {
+/// Until the next character is due, a held-back command should be looked at again (`wake`) or
+/// the next check of the stop signals.
+fn next_wait(ports: &[PtyPort], clients: &[Client], wake: Option<Instant>) -> Duration {
     let due = ports
         .iter()
         .map(|p| &p.channel)
         .chain(clients.iter().map(|c| &c.channel))
         .filter_map(|c| c.next_due())
+        .chain(wake)
         .min();
     due.map_or(MAX_WAIT, |t| {
         t.saturating_duration_since(Instant::now()).min(MAX_WAIT)
@@ -209,7 +212,13 @@ fn wait_for_input(
     })
 }
 
-fn accept(l: &TcpListener, robot: usize, options: &ServeOptions, clients: &mut Vec<Client>) {
+fn accept(
+    l: &TcpListener,
+    robot: usize,
+    options: &ServeOptions,
+    clients: &mut Vec<Client>,
+    robots: &mut dyn Robots,
+) {
     while let Ok((stream, peer)) = l.accept() {
         let max = options.tcp.max_clients;
         if clients.len() >= max {
@@ -220,6 +229,7 @@ fn accept(l: &TcpListener, robot: usize, options: &ServeOptions, clients: &mut V
         match Client::new(stream, peer, robot, options.pacing) {
             Ok(c) => {
                 log::info!("tcp: client {peer} connected");
+                robots.opened(robot, Instant::now());
                 clients.push(c);
             }
             Err(e) => log::warn!("tcp: {peer}: {e}"),

@@ -5,6 +5,7 @@ mod common;
 mod determinism;
 mod docs_table;
 mod errors;
+mod multi;
 mod physics;
 mod pty_basics;
 mod robustness;

@@ -6,18 +6,20 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Barrier};
 use std::time::Duration;
 
-use crate::common::{binary, Client, TempDir};
+use crate::common::{binary, Client, Emu, TempDir};
 
-/// A running multi-robot emulator: robot k's link is `links[k - 1]`; SIGTERM on drop.
+/// A running multi-robot emulator: robot k's link is `links[k - 1]` (its TCP address
+/// `tcp[k - 1]` with `--tcp`); SIGTERM on drop.
 struct Fleet {
     child: Child,
     links: Vec<PathBuf>,
+    tcp: Vec<String>,
     dir: TempDir,
 }
 
 impl Fleet {
     /// Starts `khepera-emu --link DIR/robot --truth DIR/truth.csv` with `args` and reads the
-    /// `robot K PTY LINK` lines.
+    /// `robot K PTY LINK` lines (and the `tcp K ADDR` lines with `--tcp`).
     fn start(robots: usize, args: &[&str]) -> Fleet {
         let dir = TempDir::new("multi");
         let mut child = Command::new(binary())
@@ -44,8 +46,21 @@ impl Fleet {
             assert_eq!(std::fs::read_link(&link).unwrap(), PathBuf::from(words[2]));
             links.push(link);
         }
+        let mut tcp = Vec::new();
+        for k in (1..=robots).filter(|_| args.contains(&"--tcp")) {
+            let mut line = String::new();
+            out.read_line(&mut line).expect("a tcp line");
+            let words: Vec<&str> = line.split_whitespace().collect();
+            assert_eq!(words[..2], ["tcp", k.to_string().as_str()], "{line:?}");
+            tcp.push(words[2].to_string());
+        }
         std::thread::spawn(move || for _ in out.lines() {});
-        Fleet { child, links, dir }
+        Fleet {
+            child,
+            links,
+            tcp,
+            dir,
+        }
     }
 
     fn file(&self, name: &str) -> PathBuf {
@@ -61,8 +76,8 @@ impl Drop for Fleet {
     }
 }
 
-/// Runs `work(k, client)` for every robot in its own thread, all clients opened and synced
-/// first; returns what each returns.
+/// Runs `work(k, client)` for every robot in its own thread, all ports opened first, then each
+/// client synced; returns what each returns.
 fn in_parallel<T: Send + 'static>(
     links: &[PathBuf],
     work: impl Fn(usize, &mut Client) -> T + Send + Sync + 'static,
@@ -76,8 +91,8 @@ fn in_parallel<T: Send + 'static>(
             let (link, work, barrier) = (link.clone(), Arc::clone(&work), Arc::clone(&barrier));
             std::thread::spawn(move || {
                 let mut c = Client::open(&link);
+                barrier.wait(); // every port open before the first command
                 c.sync();
-                barrier.wait();
                 work(k, &mut c)
             })
         })
@@ -112,7 +127,15 @@ fn numbers(reply: &str) -> Vec<i64> {
 fn two_clients_on_two_ptys_never_see_each_others_replies() {
     let fleet = Fleet::start(
         2,
-        &["--robots", "2", "--clock", "link", "--no-pacing", "--seed", "5"],
+        &[
+            "--robots",
+            "2",
+            "--clock",
+            "link",
+            "--no-pacing",
+            "--seed",
+            "5",
+        ],
     );
     let got = in_parallel(&fleet.links, |k, c| {
         let mine = format!("h,{0},{0}", 111 * (k + 1));
@@ -137,7 +160,15 @@ fn two_robots_driven_head_on_stop_at_contact_and_see_each_other() {
     let world = arena_file(dir.path(), 300, 600, &[(150, 150, -360), (150, 450, -180)]);
     let fleet = Fleet::start(
         2,
-        &["--world", &world, "--clock", "link", "--no-pacing", "--seed", "2"],
+        &[
+            "--world",
+            &world,
+            "--clock",
+            "link",
+            "--no-pacing",
+            "--seed",
+            "2",
+        ],
     );
     let fronts = in_parallel(&fleet.links, |_, c| {
         assert_eq!(c.ask("D,5,5"), "d");
@@ -160,7 +191,12 @@ fn two_robots_driven_head_on_stop_at_contact_and_see_each_other() {
             .lines()
             .rfind(|l| l.split(',').nth(1) == Some("robot") && l.split(',').nth(2) == Some(robot))
             .expect("a robot row");
-        let f: Vec<f64> = row.split(',').skip(3).take(2).map(|v| v.parse().unwrap()).collect();
+        let f: Vec<f64> = row
+            .split(',')
+            .skip(3)
+            .take(2)
+            .map(|v| v.parse().unwrap())
+            .collect();
         (f[0], f[1])
     };
     let (a, b) = (last("1"), last("2"));
@@ -170,7 +206,11 @@ fn two_robots_driven_head_on_stop_at_contact_and_see_each_other() {
         assert!(n[6] < 100 && n[7] < 100, "robot {}: {n:?}", k + 1);
         // Stopped at contact, the wheels slip: the counters creep on, 10–20 % of the command.
         let crept = after[0] - before[0];
-        assert!(crept > 0 && crept < 300, "robot {}: {before:?} → {after:?}", k + 1);
+        assert!(
+            crept > 0 && crept < 300,
+            "robot {}: {before:?} → {after:?}",
+            k + 1
+        );
     }
 }
 
@@ -179,9 +219,24 @@ fn a_link_clock_run_with_two_clients_replays_whatever_their_timing() {
     let run = |delay_ms: u64| -> Vec<String> {
         let fleet = Fleet::start(
             2,
-            &["--robots", "2", "--world", "fig15", "--clock", "link", "--no-pacing", "--seed", "9"],
+            &[
+                "--robots",
+                "2",
+                "--world",
+                "fig15",
+                "--clock",
+                "link",
+                "--no-pacing",
+                "--seed",
+                "9",
+                // Generous against a loaded machine: the clients' pauses (up to 100 ms) stay
+                // well inside it.
+                "--quiet-ms",
+                "500",
+            ],
         );
-        let script: &'static [&'static str] = &["D,12,-4", "N", "H", "N", "E", "C,300,900", "N", "H"];
+        let script: &'static [&'static str] =
+            &["D,12,-4", "N", "H", "N", "E", "C,300,900", "N", "H"];
         let transcripts = in_parallel(&fleet.links, move |k, c| {
             if k == 1 {
                 std::thread::sleep(Duration::from_millis(delay_ms));
@@ -201,10 +256,124 @@ fn a_link_clock_run_with_two_clients_replays_whatever_their_timing() {
             text
         });
         let truth = std::fs::read_to_string(fleet.file("truth.csv")).unwrap();
-        assert_eq!(truth.lines().count(), 1 + 2 + 2 * 6 * 8, "every command logged");
+        assert_eq!(
+            truth.lines().count(),
+            1 + 2 + 2 * 6 * 8,
+            "every command logged"
+        );
         transcripts
     };
     let first = run(0);
-    assert_eq!(run(20), first, "bit for bit, robot 2 starting 20 ms late");
+    assert_eq!(run(100), first, "bit for bit, robot 2 starting 100 ms late");
     assert!(first[0] != first[1], "the robots answer differently");
+}
+
+#[test]
+fn a_robot_pushes_a_ball_along_a_wall_through_its_pty() {
+    let dir = TempDir::new("ball");
+    // 700 × 200 mm: a ball (radius 32 mm) with its centre 33 mm above the bottom wall, the
+    // robot behind it 36 mm above the wall, facing +x.
+    let world = arena_file(
+        dir.path(),
+        200,
+        700,
+        &[(200 - 33, 150, 3), (200 - 36, 70, -360)],
+    );
+    let emu = Emu::with_truth(&[
+        "--world",
+        &world,
+        "--clock",
+        "link",
+        "--no-pacing",
+        "--seed",
+        "4",
+    ]);
+    let mut c = emu.client();
+    assert_eq!(c.ask("D,10,10"), "d");
+    // 80 mm/s; about 50 ms of link time an N exchange: 12 s of simulated time, the ball needs
+    // about 6.5 s to reach the end wall.
+    let mut front = Vec::new();
+    for _ in 0..230 {
+        front = numbers(&c.ask("N"));
+    }
+    let bodies = std::fs::read_to_string(emu.dir.path().join("truth.bodies.csv")).unwrap();
+    let rows = |kind: &str| -> Vec<(f64, f64)> {
+        bodies
+            .lines()
+            .filter(|l| l.split(',').nth(1) == Some(kind))
+            .map(|l| {
+                let f: Vec<f64> = l
+                    .split(',')
+                    .skip(3)
+                    .take(2)
+                    .map(|v| v.parse().unwrap())
+                    .collect();
+                (f[0], f[1])
+            })
+            .collect()
+    };
+    let (ball, robot) = (rows("ball"), rows("robot"));
+    let (start, end) = (ball[0], *ball.last().unwrap());
+    assert!(
+        (start.0 - 150.5).abs() < 0.1 && (start.1 - 32.5).abs() < 0.1,
+        "{start:?}"
+    );
+    assert!(end.0 > 700.0 - 34.0, "pushed to the end wall: {end:?}");
+    assert!(ball.len() > 20, "it moved in many steps: {}", ball.len());
+    assert!(
+        ball.iter()
+            .all(|b| (b.1 - start.1).abs() < 3.0 && b.1 > 31.49 && b.0 < 668.6),
+        "along the wall, never into it: {ball:?}"
+    );
+    let last_robot = *robot.last().unwrap();
+    assert!(
+        last_robot.0 < end.0,
+        "the robot stays behind it: {last_robot:?}"
+    );
+    // Pressing on the ball: the front sensors see it (grey 25, a weak echo) where it is now.
+    assert!(front[2] > 60 && front[3] > 60, "{front:?}");
+}
+
+#[test]
+fn tcp_gives_each_robot_the_next_port() {
+    let free = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = free.local_addr().unwrap().port();
+    drop(free);
+    let fleet = Fleet::start(
+        2,
+        &[
+            "--robots",
+            "2",
+            "--clock",
+            "link",
+            "--no-pacing",
+            "--seed",
+            "1",
+            "--tcp",
+            &port.to_string(),
+        ],
+    );
+    let want: Vec<String> = (0..2).map(|k| format!("127.0.0.1:{}", port + k)).collect();
+    assert_eq!(fleet.tcp, want);
+    for (k, addr) in fleet.tcp.iter().enumerate() {
+        let mut s = std::net::TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(crate::common::TIMEOUT)).unwrap();
+        let n = 100 * (k + 1);
+        std::io::Write::write_all(&mut s, format!("G,{n},{n}\nH\n").as_bytes()).unwrap();
+        let mut r = BufReader::new(s);
+        let mut lines = [String::new(), String::new()];
+        for l in &mut lines {
+            r.read_line(l).unwrap();
+        }
+        assert_eq!(
+            lines,
+            ["g\r\n".to_string(), format!("h,{n},{n}\r\n")],
+            "robot {}",
+            k + 1
+        );
+    }
+    // Robot 1's pty sees its own counters, not robot 2's.
+    let mut c = Client::open(&fleet.links[0]);
+    c.sync();
+    assert_eq!(c.ask("H"), "h,100,100");
 }
