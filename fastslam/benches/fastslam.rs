@@ -3,6 +3,8 @@
 //! * `particle_update/M{m}/K{k}`: one FastSLAM 1.0 step (predict + 5 known-association
 //!   observations + low-variance resampling every step) with M particles and a prior map of K
 //!   landmarks shared by all particles; throughput in particle updates.
+//! * `stage/{predict,update,resample}/M{m}/K{k}`: each stage alone, M = 10 … 10,000 and
+//!   K = 100 … 10,000.
 //! * `map_update_resample/{persistent,naive_vec}/K{k}`: the map work of one step for 100
 //!   particles, persistent tree (O(log K) per touched landmark, O(1) copy) against the naive
 //!   deep copy of a `Vec` per particle on resampling (O(K)), measured in the same run.
@@ -161,9 +163,75 @@ fn map_update_one(c: &mut Criterion) {
     g.finish();
 }
 
+/// A filter of `m` particles on a prior grid map of `k` landmarks, and 5 known-association
+/// observations of it from the start pose.
+fn stage_filter(
+    m: usize,
+    k: usize,
+    resample: ResampleMode,
+) -> (FastSlam<Unicycle>, Vec<Observation>) {
+    let (map, pts) = grid_map(k);
+    let config = Config {
+        particles: m,
+        association: Association::Known,
+        resample,
+        ..Config::default()
+    };
+    let start = Pose::new(1.0, 1.0, 0.3);
+    let sensor = RangeBearing::from_std(0.1, 0.01);
+    let slam = FastSlam::with_map(Unicycle::new(0.05, 0.01), sensor, config, start, map).unwrap();
+    let obs = (0..5)
+        .map(|i| {
+            let id = (i * 7919) % k;
+            let d = pts[id] - start.xy();
+            Observation::with_id(d.norm().max(0.5), d.y.atan2(d.x) - 0.3, id)
+        })
+        .collect();
+    (slam, obs)
+}
+
+/// The three stages on their own, M = 10 … 10,000 particles, K = 100 … 10,000 landmarks:
+/// `predict` (FastSLAM 1.0 sampling), `update` (5 known observations, no resampling) and
+/// `resample` (an update without observations that always resamples); throughput in particles.
+fn stages(c: &mut Criterion) {
+    let mut g = c.benchmark_group("stage");
+    g.sample_size(10)
+        .measurement_time(std::time::Duration::from_millis(1000))
+        .warm_up_time(std::time::Duration::from_millis(200));
+    let u = VelocityControl {
+        v: 0.5,
+        omega: 0.1,
+        dt: 0.1,
+    };
+    for &k in &[100usize, 1000, 10_000] {
+        for &m in &[10usize, 100, 1000, 10_000] {
+            g.throughput(Throughput::Elements(m as u64));
+            let id = format!("K{k}");
+            let mut rng = StdRng::seed_from_u64(4);
+            let (mut slam, obs) = stage_filter(m, k, ResampleMode::Never);
+            g.bench_with_input(
+                BenchmarkId::new(format!("predict/M{m}"), &id),
+                &k,
+                |b, _| b.iter(|| slam.predict(&u, &mut rng)),
+            );
+            g.bench_with_input(BenchmarkId::new(format!("update/M{m}"), &id), &k, |b, _| {
+                b.iter(|| black_box(slam.update(&obs, &mut rng)))
+            });
+            let (mut slam, _) = stage_filter(m, k, ResampleMode::Always);
+            g.bench_with_input(
+                BenchmarkId::new(format!("resample/M{m}"), &id),
+                &k,
+                |b, _| b.iter(|| black_box(slam.update(&[], &mut rng))),
+            );
+        }
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     particle_update,
+    stages,
     map_update_resample,
     map_update_one
 );

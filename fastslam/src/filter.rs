@@ -6,12 +6,12 @@ use rand::Rng;
 use super::adjust::check_sensor;
 use super::association::{self, existence, joint, sample, Context, Decision, Plan, Scored};
 use super::config::{Algorithm, Association, Config};
-use super::geometry::{log_sum_exp, sample_gaussian3, wrap_angle};
+use super::geometry::{sample_gaussian3, wrap_angle};
 use super::map::{Landmark, LandmarkMap};
 use super::measurement::{Observation, RangeBearing};
 use super::motion::MotionModel;
 use super::pose::Pose;
-use super::resample::{effective_sample_size, systematic, ResampleMode};
+use super::resample::{effective_sample_size, systematic_into, ResampleMode};
 use super::FastSlamError;
 
 /// One particle: a pose hypothesis, its log-weight and its own (shared copy-on-write) map.
@@ -63,6 +63,31 @@ enum Match {
     Skip,
 }
 
+/// Buffers every update reuses, so that once they have grown the steady-state update allocates
+/// nothing per particle (known and greedy association; the joint and sampled searches allocate).
+#[derive(Debug, Default)]
+struct Scratch {
+    obs: Vec<Observation>,
+    observed: Vec<Vector2<f64>>,
+    weights: Vec<f64>,
+    index: Vec<usize>,
+    particles: Vec<Particle>,
+    work: Work,
+}
+
+/// The per-particle buffers of one update.
+#[derive(Debug, Default)]
+struct Work {
+    /// The landmarks the scan observed.
+    seen: Vec<usize>,
+    /// FastSLAM 2.0: the pairings, applied once the pose is sampled.
+    matched: Vec<(usize, Observation)>,
+    /// FastSLAM 2.0: the observations of new landmarks.
+    new: Vec<Observation>,
+    /// The scan's misses: landmark and whether it was tentative.
+    missed: Vec<(usize, bool)>,
+}
+
 /// A FastSLAM filter over a motion model `M` and a range-bearing sensor.
 #[derive(Debug)]
 pub struct FastSlam<M: MotionModel> {
@@ -75,6 +100,7 @@ pub struct FastSlam<M: MotionModel> {
     resamples: usize,
     /// The joint-compatibility gates of 1, 2, … pairings.
     joint_gates: Vec<f64>,
+    scratch: Scratch,
 }
 
 /// The most pairings per scan with their own joint gate (beyond, the gate grows linearly).
@@ -119,6 +145,7 @@ impl<M: MotionModel> FastSlam<M> {
             updates: 0,
             resamples: 0,
             joint_gates: association::joint_gates(config.gate_chi2, JOINT_GATES),
+            scratch: Scratch::default(),
         })
     }
 
@@ -235,37 +262,41 @@ impl<M: MotionModel> FastSlam<M> {
         observations: &[Observation],
         rng: &mut R,
     ) -> StepInfo {
-        let obs: Vec<Observation> = observations
-            .iter()
-            .copied()
-            .filter(Observation::is_valid)
-            .collect();
+        let mut s = std::mem::take(&mut self.scratch);
+        s.obs.clear();
+        s.obs
+            .extend(observations.iter().copied().filter(Observation::is_valid));
         let rules = existence::Rules {
             confirm_after: self.config.confirm_after,
             negative_evidence: self.config.negative_evidence,
             occlusion_radius: self.sensor.occlusion_radius,
         };
         let fov = self.sensor.field_of_view.filter(|_| rules.active());
-        let observed: Vec<Vector2<f64>> = obs.iter().map(|o| o.z).collect();
+        s.observed.clear();
+        s.observed.extend(s.obs.iter().map(|o| o.z));
         let mut particles = std::mem::take(&mut self.particles);
         for p in &mut particles {
-            let seen = match self.config.algorithm {
-                Algorithm::FastSlam1 => self.update_fs1(p, &obs, rng),
-                Algorithm::FastSlam2 => self.update_fs2(p, &obs, rng),
-            };
+            let w = &mut s.work;
+            w.seen.clear();
+            match self.config.algorithm {
+                Algorithm::FastSlam1 => self.update_fs1(p, &s.obs, rng, w),
+                Algorithm::FastSlam2 => self.update_fs2(p, &s.obs, rng, w),
+            }
             if let Some(fov) = &fov {
-                existence::apply_misses(&mut p.map, &p.pose, &seen, &observed, fov, &rules);
+                existence::apply_misses(p, &w.seen, &s.observed, fov, &rules, &mut w.missed);
             }
         }
         self.particles = particles;
         self.updates += 1;
         let degenerate = self.normalise();
-        let weights = self.weights();
-        let ess = effective_sample_size(&weights);
+        s.weights.clear();
+        s.weights
+            .extend(self.particles.iter().map(|p| p.log_weight.exp()));
+        let ess = effective_sample_size(&s.weights);
         if self.config.keep_clouds {
             self.clouds.push(Cloud {
                 poses: self.particles.iter().map(|p| p.pose).collect(),
-                weights: weights.clone(),
+                weights: s.weights.clone(),
             });
         }
         let m = self.particles.len() as f64;
@@ -275,17 +306,19 @@ impl<M: MotionModel> FastSlam<M> {
             ResampleMode::EffectiveBelow(f) => ess < f * m,
         };
         if resample {
-            let idx = systematic(&weights, self.particles.len(), rng);
+            systematic_into(&s.weights, self.particles.len(), rng, &mut s.index);
             let log_w = -m.ln();
-            self.particles = idx
-                .into_iter()
-                .map(|i| Particle {
-                    log_weight: log_w,
-                    ..self.particles[i].clone()
-                })
-                .collect();
+            s.particles.clear();
+            s.particles.extend(s.index.iter().map(|&i| Particle {
+                log_weight: log_w,
+                ..self.particles[i].clone()
+            }));
+            std::mem::swap(&mut self.particles, &mut s.particles);
+            // Drop the old set now, so that maps no survivor shares are unique again.
+            s.particles.clear();
             self.resamples += 1;
         }
+        self.scratch = s;
         StepInfo {
             effective_sample_size: ess,
             resampled: resample,
@@ -305,8 +338,21 @@ impl<M: MotionModel> FastSlam<M> {
                 p.log_weight = f64::NEG_INFINITY;
             }
         }
-        let lw: Vec<f64> = self.particles.iter().map(|p| p.log_weight).collect();
-        let lse = log_sum_exp(&lw);
+        let max = self
+            .particles
+            .iter()
+            .map(|p| p.log_weight)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let lse = if max.is_finite() {
+            let sum: f64 = self
+                .particles
+                .iter()
+                .map(|p| (p.log_weight - max).exp())
+                .sum();
+            max + sum.ln()
+        } else {
+            max
+        };
         if lse.is_finite() {
             for p in &mut self.particles {
                 p.log_weight -= lse;
@@ -438,8 +484,9 @@ impl<M: MotionModel> FastSlam<M> {
         p: &mut Particle,
         obs: &[Observation],
         rng: &mut R,
-    ) -> Vec<usize> {
-        let mut seen = Vec::with_capacity(obs.len());
+        work: &mut Work,
+    ) {
+        let seen = &mut work.seen;
         let zero = Matrix3::zeros();
         if let Some(plan) = self.scan_plan(&p.map, &p.pose, &zero, obs, rng) {
             p.log_weight += plan.log_weight;
@@ -453,7 +500,7 @@ impl<M: MotionModel> FastSlam<M> {
                 };
                 seen.extend(id);
             }
-            return seen;
+            return;
         }
         for o in obs {
             match self.associate(&p.map, &p.pose, &zero, o) {
@@ -474,7 +521,6 @@ impl<M: MotionModel> FastSlam<M> {
                 Match::Skip => {}
             }
         }
-        seen
     }
 
     fn update_fs2<R: Rng + ?Sized>(
@@ -482,11 +528,15 @@ impl<M: MotionModel> FastSlam<M> {
         p: &mut Particle,
         obs: &[Observation],
         rng: &mut R,
-    ) -> Vec<usize> {
+        work: &mut Work,
+    ) {
         let mut mean = p.pose;
         let mut cov = p.pose_cov;
-        let mut matched = Vec::with_capacity(obs.len());
-        let mut new = Vec::new();
+        let Work {
+            seen, matched, new, ..
+        } = work;
+        matched.clear();
+        new.clear();
         let mut proposal =
             |mean: &mut Pose, cov: &mut Matrix3<f64>, c: &Scored, o: &Observation| {
                 (*mean, *cov) = association::condition(mean, cov, c);
@@ -526,21 +576,19 @@ impl<M: MotionModel> FastSlam<M> {
         if obs.is_empty() {
             // Nothing to condition on or to initialise: the proposal is the prior, so its
             // sampling waits, and the next scan associates with the accumulated uncertainty.
-            return Vec::new();
+            return;
         }
         p.pose = sample_gaussian3(&mean, &cov, rng);
         p.pose_cov = Matrix3::zeros();
-        let mut seen = Vec::with_capacity(obs.len());
-        for (id, o) in matched {
-            self.ekf_update(&mut p.map, id, &p.pose, &o);
-            seen.push(id);
+        for (id, o) in matched.iter() {
+            self.ekf_update(&mut p.map, *id, &p.pose, o);
+            seen.push(*id);
         }
-        for o in new {
-            if let Some(id) = self.insert_new(&mut p.map, &p.pose, &o) {
+        for o in new.iter() {
+            if let Some(id) = self.insert_new(&mut p.map, &p.pose, o) {
                 seen.push(id);
             }
         }
-        seen
     }
 }
 

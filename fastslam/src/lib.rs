@@ -73,7 +73,7 @@ pub use map::{Iter, Landmark, LandmarkMap, MAX_ID};
 pub use measurement::{Observation, Prediction, RangeBearing};
 pub use motion::{DiffDrive, MotionModel, PoseIncrement, WheelTravel};
 pub use pose::Pose;
-pub use resample::{effective_sample_size, systematic, ResampleMode};
+pub use resample::{effective_sample_size, systematic, systematic_into, ResampleMode};
 pub use stream::{merge_by_time, Event, MergeByTime, ZeroOrderHold};
 pub use vehicle::{
     Ackermann, Bicycle, SteerControl, SteerNoise, TimedControl, Unicycle, VelocityControl,

@@ -214,11 +214,19 @@ impl LandmarkMap {
         reach2: impl Fn(f64) -> f64,
         mut visit: impl FnMut(usize, &Landmark),
     ) {
-        let mut stack: Vec<(&Node, u32, usize)> = Vec::with_capacity(2 * self.depth as usize + 2);
+        // A depth-first walk keeps at most one pending sibling per level: a fixed stack (ids
+        // below 2^48 keep the depth at most 49), so a query allocates nothing.
+        let mut stack: [Option<(&Node, u32, usize)>; 2 * 50 + 2] = [None; 2 * 50 + 2];
+        let mut top = 0;
         if let Some(r) = self.root.as_deref() {
-            stack.push((r, self.depth, 0));
+            stack[0] = Some((r, self.depth, 0));
+            top = 1;
         }
-        while let Some((node, level, prefix)) = stack.pop() {
+        while top > 0 {
+            top -= 1;
+            let Some((node, level, prefix)) = stack[top].take() else {
+                break;
+            };
             match node {
                 Node::Leaf(l) => visit(prefix, l),
                 Node::Inner { ch, bounds } => {
@@ -228,7 +236,8 @@ impl LandmarkMap {
                     let l = level.saturating_sub(1);
                     for bit in [1usize, 0] {
                         if let Some(c) = ch[bit].as_deref() {
-                            stack.push((c, l, prefix | (bit << l)));
+                            stack[top] = Some((c, l, prefix | (bit << l)));
+                            top += 1;
                         }
                     }
                 }

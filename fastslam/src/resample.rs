@@ -28,14 +28,27 @@ pub fn effective_sample_size(weights: &[f64]) -> f64 {
 /// cumulative weights. Returns the chosen indices (sorted). `weights` need not be normalised;
 /// non-finite or negative weights count as zero; all-zero weights give the identity.
 pub fn systematic<R: Rng + ?Sized>(weights: &[f64], n: usize, rng: &mut R) -> Vec<usize> {
+    let mut out = Vec::with_capacity(n);
+    systematic_into(weights, n, rng, &mut out);
+    out
+}
+
+/// [`systematic`] into a caller's buffer (cleared first), which keeps its capacity.
+pub fn systematic_into<R: Rng + ?Sized>(
+    weights: &[f64],
+    n: usize,
+    rng: &mut R,
+    out: &mut Vec<usize>,
+) {
+    out.clear();
     let clean = |w: f64| if w.is_finite() && w > 0.0 { w } else { 0.0 };
     let total: f64 = weights.iter().map(|&w| clean(w)).sum();
     if weights.is_empty() || total.is_nan() || total <= 0.0 {
-        return (0..n).map(|i| i % weights.len().max(1)).collect();
+        out.extend((0..n).map(|i| i % weights.len().max(1)));
+        return;
     }
     let step = total / n as f64;
     let mut u = rng.random::<f64>() * step;
-    let mut out = Vec::with_capacity(n);
     let mut i = 0;
     let mut cum = clean(weights[0]);
     for _ in 0..n {
@@ -46,7 +59,6 @@ pub fn systematic<R: Rng + ?Sized>(weights: &[f64], n: usize, rng: &mut R) -> Ve
         out.push(i);
         u += step;
     }
-    out
 }
 
 #[cfg(test)]

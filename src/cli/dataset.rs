@@ -61,7 +61,7 @@ pub fn positive(values: &[(&str, f64)]) -> anyhow::Result<()> {
 /// The `--data` default: `data/<name>` under the working directory, else under the repository
 /// the executable was built in (`target/<profile>/khepera` → the repository root), so that both
 /// `cargo run` and `target/release/khepera` from the repository root find the data sets.
-fn default_data(name: &str) -> PathBuf {
+pub fn default_data(name: &str) -> PathBuf {
     let relative = Path::new("data").join(name);
     if relative.is_dir() {
         return relative;

@@ -3,6 +3,7 @@
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
+mod bench;
 mod bridge;
 mod calibrate;
 mod common;
@@ -61,6 +62,8 @@ pub enum Command {
     /// FastSLAM on a public data set: victoria-park, bailey, python-robotics.
     #[command(subcommand_value_name = "DATASET")]
     Dataset(dataset::Args),
+    /// The engine's speed on the peers' workloads (filter time, best of several runs).
+    Bench(bench::Args),
     /// FastSLAM on the robot: drive a plan, map the arena (the report's system).
     Slam(slam::Args),
     /// Build the look-up table on a real robot, guided (place the obstacle, press Enter).
@@ -123,6 +126,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bridge(args) => bridge::run(args),
         Command::Synthetic(args) => synthetic::run(args),
         Command::Dataset(args) => dataset::run(args),
+        Command::Bench(args) => bench::run(args),
         Command::Slam(args) => slam::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Score(args) => score::run(args),

@@ -12,8 +12,7 @@ use nalgebra::Vector2;
 
 use super::super::config::PerceptualRange;
 use super::super::geometry::wrap_angle;
-use super::super::map::LandmarkMap;
-use super::super::pose::Pose;
+use super::super::filter::Particle;
 
 /// How existence is tracked.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,17 +45,19 @@ pub(crate) fn occluded(range: f64, bearing: f64, observed: &[Vector2<f64>], radi
         })
 }
 
-/// Applies one scan's misses to `map` seen from `pose`: `seen` are the landmarks the scan
-/// observed, `observed` the scan's `(range, bearing)` values.
+/// Applies one scan's misses to the particle's map seen from its pose: `seen` are the landmarks
+/// the scan observed, `observed` the scan's `(range, bearing)` values; `missed` is a buffer
+/// (cleared first) that keeps its capacity across scans.
 pub(crate) fn apply_misses(
-    map: &mut LandmarkMap,
-    pose: &Pose,
+    particle: &mut Particle,
     seen: &[usize],
     observed: &[Vector2<f64>],
     fov: &PerceptualRange,
     rules: &Rules,
+    missed: &mut Vec<(usize, bool)>,
 ) {
-    let mut missed = Vec::new();
+    let (map, pose) = (&mut particle.map, &particle.pose);
+    missed.clear();
     let pos = pose.xy();
     let reach2 = fov.max_range * fov.max_range;
     map.visit_near(
@@ -73,7 +74,7 @@ pub(crate) fn apply_misses(
             }
         },
     );
-    for (id, tentative) in missed {
+    for &(id, tentative) in missed.iter() {
         if tentative {
             map.remove(id);
         } else if rules.negative_evidence {
