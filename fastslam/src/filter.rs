@@ -416,6 +416,12 @@ impl<M: MotionModel> FastSlam<M> {
         obs: &[Observation],
         rng: &mut R,
     ) -> Option<Plan> {
+        if matches!(
+            self.config.association,
+            Association::Known | Association::GreedyMaximumLikelihood
+        ) {
+            return None;
+        }
         let cx = self.context(map, mean, pose_cov);
         let zr: Vec<(Vector2<f64>, Matrix2<f64>)> = obs
             .iter()

@@ -105,7 +105,7 @@ fn steady_state_allocations(
 fn the_steady_state_update_allocates_nothing() {
     for particles in [100, 1000] {
         for algorithm in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
-            for association in [Association::Known, Association::MaximumLikelihood] {
+            for association in [Association::Known, Association::GreedyMaximumLikelihood] {
                 let n = steady_state_allocations(particles, algorithm, association);
                 assert_eq!(
                     n, 0,

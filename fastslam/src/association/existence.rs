@@ -11,8 +11,8 @@
 use nalgebra::Vector2;
 
 use super::super::config::PerceptualRange;
-use super::super::geometry::wrap_angle;
 use super::super::filter::Particle;
+use super::super::geometry::wrap_angle;
 
 /// How existence is tracked.
 #[derive(Debug, Clone, Copy, PartialEq)]
