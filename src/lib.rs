@@ -51,6 +51,7 @@ pub mod client;
 pub mod experiments;
 pub use khepera_fastslam as fastslam;
 pub mod input;
+pub mod output;
 pub mod plot;
 #[cfg(feature = "ros2")]
 pub mod ros2;

@@ -1,7 +1,9 @@
 //! `khepera bridge`'s TCP policy and its safety stops, against `khepera-emu` on its wall clock:
 //! a client over `--max-clients` and an idle one get `refused: <reason>` (and `khepera send`
 //! reports that reason), and the robot is stopped (D,0,0) when the last client leaves, when no
-//! client writes for `--watchdog` seconds while it moves, and when the bridge gets SIGTERM.
+//! client writes for `--watchdog` seconds while it moves, and when the bridge gets SIGTERM or
+//! SIGINT.
+//! The emulator's own TCP listener refuses the same way, and `khepera send` reports its reason.
 
 mod common;
 
@@ -148,21 +150,22 @@ fn the_robot_stops_when_no_client_writes_while_it_moves() {
     );
 }
 
-#[test]
-fn sigterm_stops_the_robot_before_the_bridge_exits() {
+/// The bridge gets `signal` while a client drives: it exits by itself (not killed by the
+/// signal) and the robot, asked directly afterwards, stands still.
+fn signal_stops_the_robot(signal: &str) {
     let emu = wall_clock_robot();
     let mut b = bridge(&emu, &["--watchdog", "0", "--keep-moving"]);
     let mut driver = connect(&b.addr);
     assert_eq!(ask(&mut driver, "D,10,10"), "d");
     let sent = Command::new("kill")
-        .args(["-TERM", &b.child.id().to_string()])
+        .args([signal, &b.child.id().to_string()])
         .status()
         .unwrap();
     assert!(sent.success());
     let status = b.child.wait().expect("the bridge exits");
     assert!(
         status.code().is_some(),
-        "killed by the signal instead of exiting: {status}"
+        "{signal}: killed by the signal instead of exiting: {status}"
     );
     // The port is free again: ask the robot directly.
     let mut robot =
@@ -172,6 +175,50 @@ fn sigterm_stops_the_robot_before_the_bridge_exits() {
     assert_eq!(
         (e.left, e.right),
         (0, 0),
-        "still moving after the bridge exited"
+        "{signal}: still moving after the bridge exited"
     );
+}
+
+#[test]
+fn sigterm_stops_the_robot_before_the_bridge_exits() {
+    signal_stops_the_robot("-TERM");
+}
+
+#[test]
+fn sigint_stops_the_robot_before_the_bridge_exits() {
+    signal_stops_the_robot("-INT");
+}
+
+#[test]
+fn the_emulators_tcp_refusal_reaches_the_client() {
+    let emu = Emulator::start(Options {
+        extra: [
+            "--tcp",
+            "127.0.0.1:0",
+            "--max-clients",
+            "1",
+            "--idle-timeout",
+            "1",
+        ]
+        .map(String::from)
+        .to_vec(),
+        ..Options::default()
+    });
+    let addr = emu.tcp.clone().expect("the emulator's tcp line");
+    let send = || {
+        Command::new(khepera_binary())
+            .args(["send", "--port", &format!("tcp:{addr}"), "B"])
+            .output()
+            .unwrap()
+    };
+    let mut first = connect(&addr);
+    assert!(ask(&mut first, "B").starts_with("b,"));
+    let out = send();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("too many clients (1)"), "{stderr}");
+    assert!(!stderr.contains("end of file"), "{stderr}");
+    assert_eq!(read_line(&mut first), "refused: idle for 1 s");
+    let out = send();
+    assert!(out.status.success(), "{out:?}");
 }

@@ -2,7 +2,8 @@
 //! writer never stops: each is refused with one error naming the file and its byte limit, in
 //! bounded time and memory (the limit is on the bytes read, not on the size the file system
 //! records). Also: `slam` checks its setup (truth, world, output directory) before the port is
-//! opened.
+//! opened. Output files: a FIFO nobody reads is refused at once (opening it for writing would
+//! wait for a reader), one with a reader is written, a device such as `/dev/zero` is written.
 
 mod common;
 
@@ -11,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::{emulator_binary, khepera_binary};
+use common::{emulator_binary, khepera_binary, Emulator, Options};
 
 /// A data-set directory with one file replaced by `bad` (the other files copied from data/).
 fn data_dir(set: &str, files: &[&str], replaced: &str, bad: &Path, dir: &Path) -> PathBuf {
@@ -61,6 +62,24 @@ fn khepera(args: &[&str]) -> (PathBuf, Vec<String>) {
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
+}
+
+/// `dataset csv` on the engine's example files, with `replaced` (flag, bad path) instead.
+fn csv(replaced: &[&str], out: &Path) -> (PathBuf, Vec<String>) {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("fastslam/examples/data");
+    let mut args = vec!["dataset".to_string(), "csv".into()];
+    for flag in ["--controls", "--observations"] {
+        if replaced[0] != flag {
+            let file = data.join(format!("{}.csv", &flag[2..]));
+            args.extend([flag.to_string(), file.display().to_string()]);
+        }
+    }
+    args.extend(replaced.iter().map(|a| a.to_string()));
+    args.extend([
+        "--out".to_string(),
+        out.join("csv-out").display().to_string(),
+    ]);
+    (khepera_binary(), args)
 }
 
 const CASES: &[Case] = &[
@@ -153,6 +172,26 @@ const CASES: &[Case] = &[
         "67108864-byte limit for data-set files",
     ),
     (
+        "dataset csv --controls",
+        |bad, dir| csv(&["--controls", s(bad)], dir),
+        "268435456-byte limit for CSV data files",
+    ),
+    (
+        "dataset csv --observations",
+        |bad, dir| csv(&["--observations", s(bad)], dir),
+        "268435456-byte limit for CSV data files",
+    ),
+    (
+        "dataset csv --truth",
+        |bad, dir| csv(&["--truth", s(bad)], dir),
+        "268435456-byte limit for CSV data files",
+    ),
+    (
+        "dataset csv --landmarks",
+        |bad, dir| csv(&["--landmarks", s(bad)], dir),
+        "268435456-byte limit for CSV data files",
+    ),
+    (
         "khepera-emu --world ARENA",
         |bad, _| (emulator_binary(), vec!["--world".into(), s(bad).into()]),
         "41943040-byte limit for ARENA files",
@@ -237,4 +276,88 @@ fn slam_checks_its_setup_before_opening_the_port() {
             "{args:?}: the port was opened before the setup was checked:\n{stderr}"
         );
     }
+}
+
+/// `program args` fails within 20 s with `want` on stderr.
+fn refused(program: PathBuf, args: &[&str], want: &str) {
+    let started = Instant::now();
+    let out = Command::new(program)
+        .args(args)
+        .env("ROS_DOMAIN_ID", "231")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(
+        stderr.contains(want),
+        "{args:?}: want {want:?} in:\n{stderr}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(20),
+        "{args:?} took {:?}",
+        started.elapsed()
+    );
+}
+
+#[test]
+fn output_files_never_wait_for_a_fifo_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo");
+    nix::unistd::mkfifo(&fifo, nix::sys::stat::Mode::S_IRWXU).expect("mkfifo");
+    let emu = Emulator::start(Options::default());
+    let port = emu.link.display().to_string();
+    let unread = "no process reads this FIFO";
+    refused(
+        khepera_binary(),
+        &["send", "--port", &port, "--log", s(&fifo), "H"],
+        unread,
+    );
+    refused(
+        khepera_binary(),
+        &["ros2", "--port", "/nonexistent", "--record", s(&fifo)],
+        unread,
+    );
+    refused(
+        khepera_binary(),
+        &["slam", "--port", "/nonexistent", "--record", s(&fifo)],
+        unread,
+    );
+    // The emulator's truth file is read back during a run: only a regular file will do.
+    for bad in [s(&fifo), "/dev/zero"] {
+        refused(emulator_binary(), &["--truth", bad], "not a regular file");
+    }
+    // A FIFO with a reader (`--log >(gzip > log.gz)`) and a device are written as usual.
+    // The reader here is this test, holding the FIFO open (read and write: no wait).
+    let mut reader = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&fifo)
+        .unwrap();
+    for log in [s(&fifo), "/dev/zero"] {
+        let out = Command::new(khepera_binary())
+            .args(["send", "--port", &port, "--log", log, "H"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "--log {log}: {out:?}");
+    }
+    let flags = nix::fcntl::OFlag::O_RDWR | nix::fcntl::OFlag::O_NONBLOCK;
+    nix::fcntl::fcntl(&reader, nix::fcntl::FcntlArg::F_SETFL(flags)).unwrap();
+    let mut logged = Vec::new();
+    let _ = std::io::Read::read_to_end(&mut reader, &mut logged);
+    let logged = String::from_utf8_lossy(&logged);
+    assert!(logged.contains(" tx "), "the FIFO's reader got {logged:?}");
+    // An MCAP recording seeks back over what it wrote: a pipe is refused before the node runs.
+    refused(
+        khepera_binary(),
+        &[
+            "ros2",
+            "--port",
+            &port,
+            "--record",
+            s(&fifo),
+            "--duration",
+            "1",
+        ],
+        "seekable",
+    );
 }

@@ -1,11 +1,15 @@
 //! Fuzz-style properties, one per input family: plans, worlds (the controller's and the
-//! emulator's), Bailey's config.ini and data-set rows. Whatever the text, the parser returns a
+//! emulator's), Bailey's config.ini, data-set rows and `dataset csv` files. Whatever the text, the parser returns a
 //! value or an error, never panics, and every value it returns is within the documented limits.
 //! (Replies: `protocol/tests/properties.rs`.)
 
 use std::path::Path;
 
 use khepera::experiments::bailey::Scenario;
+use khepera::experiments::csv_files::{
+    read_controls, read_observations, MAX_ANGLE_RAD, MAX_RANGE_M, MAX_SPEED_M_S, MAX_TIME_S,
+    MAX_TURN_RATE_RAD_S,
+};
 use khepera::experiments::{parse_rows, Column, MAX_DATA_ROWS};
 use khepera::slam::plan::{Plan, MAX_STEPS, MAX_STEP_MM};
 use khepera::slam::world::World;
@@ -82,6 +86,52 @@ proptest! {
                 prop_assert_eq!(r.len(), cols);
                 prop_assert!(r.iter().all(|v| (-100.0..=100.0).contains(v)));
             }
+        }
+    }
+}
+
+/// A CSV file: a header (sometimes wrong) and rows of wild numbers.
+fn csv_text(header: &'static str, columns: usize) -> impl Strategy<Value = String> {
+    let row = prop::collection::vec(number(), columns - 1..=columns + 1).prop_map(|v| v.join(","));
+    (
+        prop_oneof![4 => Just(header.to_string()), 1 => near("t,vrangebid ")],
+        prop::collection::vec(row, 0..20),
+    )
+        .prop_map(|(head, rows)| format!("{head}\n{}\n", rows.join("\n")))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// `dataset csv` controls and observations: rows within the documented ranges, or an error
+    /// naming the file.
+    #[test]
+    fn csv_rows_parse_or_refuse(
+        controls in csv_text("t,v,omega", 3),
+        observations in csv_text("t,range,bearing,id", 4),
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let (c, o) = (dir.path().join("controls.csv"), dir.path().join("observations.csv"));
+        std::fs::write(&c, &controls).unwrap();
+        std::fs::write(&o, &observations).unwrap();
+        match read_controls(&c) {
+            Ok(rows) => {
+                prop_assert!(!rows.is_empty());
+                for r in rows {
+                    prop_assert!(r.t.abs() <= MAX_TIME_S && r.v.abs() <= MAX_SPEED_M_S);
+                    prop_assert!(r.omega.abs() <= MAX_TURN_RATE_RAD_S);
+                }
+            }
+            Err(e) => prop_assert!(e.to_string().contains("controls.csv"), "{}", e),
+        }
+        match read_observations(&o, true) {
+            Ok(rows) => {
+                for r in rows {
+                    prop_assert!(r.t.abs() <= MAX_TIME_S && r.bearing.abs() <= MAX_ANGLE_RAD);
+                    prop_assert!((0.0..=MAX_RANGE_M).contains(&r.range) && r.id.is_some());
+                }
+            }
+            Err(e) => prop_assert!(e.to_string().contains("observations.csv"), "{}", e),
         }
     }
 }

@@ -268,10 +268,28 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
     }
 }
 
+/// `value` of `flag` when it is in `range`, else a usage error naming it.
+fn in_range(
+    flag: &str,
+    value: usize,
+    range: std::ops::RangeInclusive<usize>,
+) -> Result<usize, Failure> {
+    if range.contains(&value) {
+        Ok(value)
+    } else {
+        Err(usage(format!(
+            "{flag} {value} is not in {}..={}",
+            range.start(),
+            range.end()
+        )))
+    }
+}
+
 fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
+    let samples = in_range("--samples", args.samples, 1..=10_000)?;
     let table = khepera_emulator::calibrate::lookup_table(
         &args.robot.config().sensors,
-        args.samples.clamp(1, 10_000),
+        samples,
         args.seed,
     )?;
     let json = serde_json::to_string_pretty(&table).unwrap_or_default();
@@ -287,6 +305,7 @@ fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
 
 fn bench(args: &BenchArgs) -> Result<(), Failure> {
     use khepera_emulator::bench;
+    let count = in_range("--count", args.count, 10..=1_000_000)?;
     let world = World::load(&args.world)?;
     let pose = world.start();
     let budget = std::time::Duration::from_millis(500);
@@ -299,7 +318,7 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             )
         })
         .collect();
-    let trips = bench::pty_round_trips(world, &["B", "H", "N"], args.count.clamp(10, 1_000_000))?;
+    let trips = bench::pty_round_trips(world, &["B", "H", "N"], count)?;
     if args.json {
         let json = serde_json::json!({
             "round_trips": trips,
@@ -344,18 +363,12 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
 
 fn scale(args: &ScaleArgs) -> Result<(), Failure> {
     use khepera_emulator::scale;
-    let costs = args
-        .robots
-        .iter()
-        .map(|&n| {
-            scale::scene_cost(
-                n.clamp(1, 1000),
-                args.objects,
-                args.ticks.clamp(1, 10_000_000),
-                args.seed,
-            )
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let ticks = in_range("--ticks", args.ticks, 1..=10_000_000)?;
+    let mut costs = Vec::new();
+    for &n in &args.robots {
+        let robots = in_range("--robots", n, 1..=1000)?;
+        costs.push(scale::scene_cost(robots, args.objects, ticks, args.seed)?);
+    }
     if args.json {
         println!(
             "{}",

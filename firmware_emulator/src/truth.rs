@@ -67,6 +67,15 @@ pub struct TruthWriter {
 
 fn create_csv(path: &Path, header: &str) -> Result<BufWriter<File>> {
     let io = |what: &str, e| EmuError::io(format!("{what} {}", path.display()), e);
+    // The truth is read back while the emulator runs (`khepera slam --truth`), and opening a
+    // FIFO for writing would wait for a reader: only a regular file (or a new one) will do.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        let e = std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (the truth is a CSV file read back during the run)",
+        );
+        return Err(io("creating", e));
+    }
     let mut out = BufWriter::new(File::create(path).map_err(|e| io("creating", e))?);
     writeln!(out, "{header}").map_err(|e| io("writing", e))?;
     out.flush().map_err(|e| io("writing", e))?;

@@ -56,8 +56,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         && args.obstacle_mm > 0.0
         && (0.0..500.0).contains(&args.robot_radius_mm);
     if !sizes {
-        bail!("--obstacle-mm and --robot-radius-mm must be sizes in mm");
+        bail!(
+            "--obstacle-mm {} and --robot-radius-mm {} must be in (0, 500) and [0, 500) mm",
+            args.obstacle_mm,
+            args.robot_radius_mm
+        );
     }
+    // The table is written after a long session: check now that it can be.
+    if args.out.is_dir() {
+        bail!(
+            "--out {} is a directory: give a file name",
+            args.out.display()
+        );
+    }
+    let parent = args.out.parent().filter(|p| !p.as_os_str().is_empty());
+    super::slam::check_writable(parent.unwrap_or(std::path::Path::new(".")))?;
     let (ahead, lateral) = LookupTable::report_grid();
     let positions: Vec<(usize, usize)> = (0..ahead.len())
         .flat_map(|i| (0..lateral.len()).map(move |j| (i, j)))

@@ -50,7 +50,32 @@ pub struct Connection {
     pub reconnect: bool,
 }
 
+/// Largest `--timeout-ms`.
+pub const MAX_TIMEOUT_MS: u64 = 60_000;
+/// Largest `--retries`.
+pub const MAX_RETRIES: u32 = 100;
+
 impl Connection {
+    /// Checks the numeric flags (the baud rate of a serial port is checked when it is opened).
+    pub fn check(&self) -> anyhow::Result<()> {
+        if !khepera::protocol::command::BAUD_RATES.contains(&self.baud) {
+            anyhow::bail!(
+                "--baud {} is not a Khepera serial-protocol rate: use 9600, 19200, 38400, 57600 or 115200",
+                self.baud
+            );
+        }
+        if !(1..=MAX_TIMEOUT_MS).contains(&self.timeout_ms) {
+            anyhow::bail!(
+                "--timeout-ms {} is not in 1..={MAX_TIMEOUT_MS}",
+                self.timeout_ms
+            );
+        }
+        if self.retries > MAX_RETRIES {
+            anyhow::bail!("--retries {} is not in 0..={MAX_RETRIES}", self.retries);
+        }
+        Ok(())
+    }
+
     /// The client configuration these flags describe.
     pub fn config(&self) -> ClientConfig {
         ClientConfig {
@@ -81,6 +106,7 @@ impl Connection {
 
     /// Opens the link (and the session log, if asked) and flushes stale input.
     pub fn connect(&self) -> anyhow::Result<Client<AnyTransport>> {
+        self.check()?;
         let mut transport = self.transport()?;
         if let Some(path) = &self.log {
             let logged = LoggingTransport::create(transport, path)

@@ -48,7 +48,7 @@ pub fn options(
     })
 }
 
-/// Checks that each named standard deviation is a positive number.
+/// Checks that each named value is a positive, finite number.
 pub fn positive(values: &[(&str, f64)]) -> anyhow::Result<()> {
     for (name, v) in values {
         if !(*v > 0.0 && v.is_finite()) {
@@ -260,15 +260,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 1.0 / 1.5,
                 a.filter.association.association(),
             )?;
-            if let Some(dir) = &a.export {
-                python_robotics::export(dir, opts.seed)?;
-            }
             positive(&[
                 ("sigma-range", a.sigma_range),
                 ("sigma-bearing", a.sigma_bearing),
                 ("sigma-v", a.sigma_v),
                 ("sigma-omega", a.sigma_omega),
             ])?;
+            if let Some(dir) = &a.export {
+                python_robotics::export(dir, opts.seed)?;
+            }
             let motion = Unicycle::new(a.sigma_v, a.sigma_omega);
             let sensor = RangeBearing::from_std(a.sigma_range, a.sigma_bearing);
             let trace = python_robotics::run_with(&opts, motion, sensor)?;
@@ -312,6 +312,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 ("sigma-bearing", a.sigma_bearing),
                 ("sigma-v", a.sigma_v),
                 ("sigma-steer", a.sigma_steer),
+                ("new-landmark-d2", a.new_landmark_d2),
+                ("max-time", a.max_time.unwrap_or(1.0)),
             ])?;
             let data = a.data.unwrap_or_else(|| default_data("victoria-park"));
             let data = victoria_park::Data::load(&data)?;

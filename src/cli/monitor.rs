@@ -94,6 +94,12 @@ fn render(results: &[Result<Response, ClientError>], refresh: u64) -> String {
 
 /// Runs the monitor; an I/O error (unplugged) ends it with that error.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.interval_ms > 60_000 {
+        anyhow::bail!("--interval-ms {} is not in 0..=60000", args.interval_ms);
+    }
+    if args.count == Some(0) {
+        anyhow::bail!("--count 0: give at least one refresh (or leave --count out)");
+    }
     let mut client = args.connection.connect()?;
     let redraw = !args.plain && std::io::stdout().is_terminal();
     let mut refresh = 0u64;

@@ -48,6 +48,9 @@ pub struct Args {
     pub duration: Option<f64>,
 }
 
+/// Longest `--duration`, seconds (a year).
+pub const MAX_DURATION_S: f64 = 365.0 * 86_400.0;
+
 /// Stops `flag` after `seconds`, on a small thread.
 fn stop_after(flag: &Arc<AtomicBool>, seconds: Option<f64>) {
     if let Some(s) = seconds {
@@ -64,11 +67,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.rate > 0.0 && args.rate <= 200.0) {
         bail!("--rate {} is not in (0, 200] Hz", args.rate);
     }
-    if args.duration.is_some_and(|d| !(d > 0.0 && d.is_finite())) {
-        bail!("--duration must be a positive number of seconds");
+    if let Some(d) = args
+        .duration
+        .filter(|d| !(*d > 0.0 && *d <= MAX_DURATION_S))
+    {
+        bail!("--duration {d:?} is not in (0, {MAX_DURATION_S}] seconds");
+    }
+    if !(1..=60_000).contains(&args.watchdog_ms) {
+        bail!("--watchdog-ms {} is not in 1..=60000", args.watchdog_ms);
+    }
+    if !(0.0..1023.0).contains(&args.ir_residual) {
+        bail!("--ir-residual {} is not in [0, 1023)", args.ir_residual);
     }
     if !(args.ir_threshold >= args.ir_residual && args.ir_threshold < 1023.0) {
-        bail!("--ir-threshold must be at least --ir-residual and below 1023");
+        bail!(
+            "--ir-threshold {} is not in [--ir-residual {}, 1023)",
+            args.ir_threshold,
+            args.ir_residual
+        );
     }
     let stop = interrupt_flag();
     stop_after(&stop, args.duration);

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::bail;
+use anyhow::{bail, Context as _};
 use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
 use khepera::client::{Client, Transport};
@@ -170,6 +170,12 @@ impl SlamSettings {
         }
         if !(0.0..=1.0).contains(&m.slip) {
             bail!("--slip {} is not a probability in 0..=1", m.slip);
+        }
+        if let Some(r) = m.sigma_range_mm.filter(|r| !(*r > 0.0 && *r <= 1000.0)) {
+            bail!("--sigma-range-mm {r} is not in (0, 1000]");
+        }
+        if let Some(b) = m.sigma_bearing_deg.filter(|b| !(*b > 0.0 && *b <= 180.0)) {
+            bail!("--sigma-bearing-deg {b} is not in (0, 180]");
         }
         if let Some(t) = self.step_timeout_s.filter(|t| !(*t > 0.0 && *t <= 3600.0)) {
             bail!("--step-timeout-s {t} is not in (0, 3600]");
@@ -347,10 +353,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })?;
     #[cfg(not(feature = "ros2"))]
     let record = drive(&mut client, &prepared, &interrupt)?;
+    // A failed recording is reported after the run is saved.
     #[cfg(feature = "ros2")]
-    if let Some(live) = live {
-        live.finish()?;
-    }
+    let published = live.map_or(Ok(()), super::ros2::LiveSlam::finish);
+    #[cfg(not(feature = "ros2"))]
+    let published: anyhow::Result<()> = Ok(());
     // The truth file grows while the emulator runs: read it again now, and save the run
     // without it if it has gone bad meanwhile.
     let truth = match (&args.truth, &args.world) {
@@ -370,5 +377,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &record,
         &args.out,
         truth.as_ref().map(|(rows, world)| Truth { rows, world }),
-    )
+    )?;
+    published.with_context(|| format!("the run is saved in {}", args.out.display()))
 }

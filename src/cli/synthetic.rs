@@ -38,10 +38,16 @@ pub struct Args {
     pub output: OutputArgs,
 }
 
+/// Most `--runs`.
+pub const MAX_RUNS: usize = 100_000;
+
 /// Runs `khepera synthetic`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let assoc = args.filter.association.association();
     let opts = options(&args.filter, 100, 0.75, assoc)?;
+    if !(1..=MAX_RUNS).contains(&args.runs) {
+        anyhow::bail!("--runs {} is not in 1..={MAX_RUNS}", args.runs);
+    }
     let noise = match args.sensor_noise {
         SensorNoiseArg::Report => SensorNoise::Report,
         SensorNoiseArg::Matched => SensorNoise::Matched,

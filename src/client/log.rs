@@ -98,7 +98,7 @@ pub struct LoggingTransport<T> {
 impl<T: Transport> LoggingTransport<T> {
     /// Wraps `inner`, creating (truncating) the log file at `path`.
     pub fn create(inner: T, path: impl AsRef<Path>) -> io::Result<LoggingTransport<T>> {
-        let mut out = BufWriter::new(File::create(path)?);
+        let mut out = BufWriter::new(crate::output::create(path.as_ref())?);
         let since_epoch = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .unwrap_or_default();

@@ -8,6 +8,20 @@ use crate::input::{read_text, InputError};
 
 /// The largest CSV file read, bytes (a data set of millions of rows fits below it).
 pub const MAX_FILE_BYTES: u64 = 256 << 20;
+/// Most rows of one CSV file (the memory they take stays near 200 MB).
+pub const MAX_ROWS: usize = 5_000_000;
+/// Largest time accepted, s (a Unix timestamp fits).
+pub const MAX_TIME_S: f64 = 1e10;
+/// Largest speed magnitude, m/s.
+pub const MAX_SPEED_M_S: f64 = 1e3;
+/// Largest turn rate magnitude, rad/s.
+pub const MAX_TURN_RATE_RAD_S: f64 = 1e3;
+/// Largest range, m.
+pub const MAX_RANGE_M: f64 = 1e6;
+/// Largest angle magnitude (bearing, unwrapped heading), rad.
+pub const MAX_ANGLE_RAD: f64 = 1e6;
+/// Largest coordinate magnitude (truth, landmarks), m.
+pub const MAX_COORDINATE_M: f64 = 1e7;
 
 /// A malformed or unreadable CSV file.
 #[derive(Debug, thiserror::Error)]
@@ -94,13 +108,22 @@ impl Cells<'_> {
         }
     }
 
-    fn number(&self, column: usize, name: &str) -> Result<f64, CsvError> {
+    /// The number in `column`, finite and within `min..=max`.
+    fn number(&self, column: usize, name: &str, min: f64, max: f64) -> Result<f64, CsvError> {
         let s = self.fields[column];
         match s.parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
+            Ok(v) if (min..=max).contains(&v) => Ok(v),
+            Ok(v) if v.is_finite() => {
+                Err(self.bad(column, format!("{name} {s:?} is not in {min}..={max}")))
+            }
             Ok(_) => Err(self.bad(column, format!("{name} {s:?} is not finite"))),
             Err(_) => Err(self.bad(column, format!("{name} {s:?} is not a number"))),
         }
+    }
+
+    /// The number in `column`, within ±`limit`.
+    fn within(&self, column: usize, name: &str, limit: f64) -> Result<f64, CsvError> {
+        self.number(column, name, -limit, limit)
     }
 
     fn id(&self, column: usize) -> Result<usize, CsvError> {
@@ -174,6 +197,9 @@ fn parse<T>(
             line: i + 1,
             fields,
         };
+        if out.len() == MAX_ROWS {
+            return Err(bad(i + 1, 1, format!("more than {MAX_ROWS} rows")));
+        }
         let value = row(kind, &cells)?;
         if let (Some(time), Some(prev)) = (time, out.last()) {
             let (t, before) = (time(&value), time(prev));
@@ -198,9 +224,9 @@ pub fn read_controls(path: &Path) -> Result<Vec<ControlRow>, CsvError> {
         Some(|r: &ControlRow| r.t),
         |_, c| {
             Ok(ControlRow {
-                t: c.number(0, "t")?,
-                v: c.number(1, "v")?,
-                omega: c.number(2, "omega")?,
+                t: c.within(0, "t", MAX_TIME_S)?,
+                v: c.within(1, "v", MAX_SPEED_M_S)?,
+                omega: c.within(2, "omega", MAX_TURN_RATE_RAD_S)?,
             })
         },
     )?;
@@ -226,14 +252,11 @@ pub fn read_observations(path: &Path, need_id: bool) -> Result<Vec<ObservationRo
                 "no id column: --association known needs t,range,bearing,id".into(),
             ));
         }
-        let range = c.number(1, "range")?;
-        if range < 0.0 {
-            return Err(c.bad(1, format!("range {range} is negative")));
-        }
+        let range = c.number(1, "range", 0.0, MAX_RANGE_M)?;
         Ok(ObservationRow {
-            t: c.number(0, "t")?,
+            t: c.within(0, "t", MAX_TIME_S)?,
             range,
-            bearing: c.number(2, "bearing")?,
+            bearing: c.within(2, "bearing", MAX_ANGLE_RAD)?,
             id: if kind == 0 { Some(c.id(3)?) } else { None },
         })
     })?;
@@ -248,10 +271,10 @@ pub fn read_truth(path: &Path) -> Result<Vec<TruthRow>, CsvError> {
         Some(|r: &TruthRow| r.t),
         |_, c| {
             Ok(TruthRow {
-                t: c.number(0, "t")?,
-                x: c.number(1, "x")?,
-                y: c.number(2, "y")?,
-                theta: c.number(3, "theta")?,
+                t: c.within(0, "t", MAX_TIME_S)?,
+                x: c.within(1, "x", MAX_COORDINATE_M)?,
+                y: c.within(2, "y", MAX_COORDINATE_M)?,
+                theta: c.within(3, "theta", MAX_ANGLE_RAD)?,
             })
         },
     )?;
@@ -263,8 +286,8 @@ pub fn read_landmarks(path: &Path) -> Result<Vec<LandmarkRow>, CsvError> {
     parse(path, &[&["id", "x", "y"]], None, |_, c| {
         Ok(LandmarkRow {
             id: c.id(0)?,
-            x: c.number(1, "x")?,
-            y: c.number(2, "y")?,
+            x: c.within(1, "x", MAX_COORDINATE_M)?,
+            y: c.within(2, "y", MAX_COORDINATE_M)?,
         })
     })
 }

@@ -50,7 +50,10 @@ impl Recorder {
             path: path.display().to_string(),
             problem: e.to_string(),
         };
-        let file = File::create(path).map_err(|e| fail(&e))?;
+        let mut file = crate::output::create(path).map_err(|e| fail(&e))?;
+        // The MCAP writer seeks back over what it wrote: a pipe fails here, not mid-run.
+        std::io::Seek::stream_position(&mut file)
+            .map_err(|e| fail(&format!("{e} (an MCAP recording needs a seekable file)")))?;
         let writer = mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!("khepera ", env!("CARGO_PKG_VERSION")))

@@ -76,6 +76,8 @@ pub struct Emulator {
     pub slave: PathBuf,
     /// The stable symlink (`--link`).
     pub link: PathBuf,
+    /// The TCP listener's address (`tcp ADDR`, the second line), with `--tcp` in the extras.
+    pub tcp: Option<String>,
 }
 
 /// Options for [`Emulator::start`].
@@ -149,6 +151,9 @@ impl Emulator {
             let mut first = String::new();
             let _ = reader.read_line(&mut first);
             let _ = tx.send(first);
+            let mut second = String::new();
+            let _ = reader.read_line(&mut second);
+            let _ = tx.send(second);
             let mut sink = Vec::new();
             let _ = reader.read_to_end(&mut sink);
         });
@@ -162,8 +167,15 @@ impl Emulator {
                 panic!("khepera-emu printed no pty path; stderr:\n{err}");
             }
         };
+        let tcp = options
+            .extra
+            .iter()
+            .any(|a| a == "--tcp")
+            .then(|| rx.recv_timeout(START_TIMEOUT).unwrap_or_default())
+            .and_then(|l| l.trim().strip_prefix("tcp ").map(str::to_string));
         Emulator {
             child,
+            tcp,
             slave: PathBuf::from(first.trim()),
             link,
             dir,
