@@ -211,6 +211,8 @@ const CASES: &[(bool, &[&str], &str)] = &[
         "--time-scale 1000000000000",
     ),
     (true, &["--baud", "0"], "--baud 0"),
+    (true, &["--robots", "0"], "--robots 0"),
+    (true, &["--quiet-ms", "0"], "--quiet-ms 0"),
     (true, &["--max-clients", "0"], "--max-clients 0"),
     (
         true,
