@@ -92,6 +92,54 @@ const CASES: [Case; 4] = [
     ),
 ];
 
+/// Colours the plots must show (`khepera::slam::plots`): the arena wall, the obstacles, the true
+/// path, the estimate, dead reckoning, the landmarks.
+const WALL: [u8; 3] = [90, 90, 90];
+const OBSTACLE: [u8; 3] = [150, 150, 150];
+const TRUTH: [u8; 3] = [0, 0, 0];
+const ESTIMATE: [u8; 3] = [30, 60, 220];
+const DEAD_RECKONING: [u8; 3] = [240, 140, 0];
+const LANDMARK: [u8; 3] = [200, 0, 200];
+
+/// Each PNG and the colours it must show.
+const PLOTS: [(&str, &[[u8; 3]]); 3] = [
+    ("truth.png", &[WALL, OBSTACLE, TRUTH]),
+    ("particles.png", &[WALL, OBSTACLE, TRUTH, LANDMARK]),
+    (
+        "estimate.png",
+        &[WALL, OBSTACLE, TRUTH, ESTIMATE, DEAD_RECKONING, LANDMARK],
+    ),
+];
+
+/// Opens a plot's PNG: it decodes, shows each colour, and the arena's wall (square in mm in
+/// both worlds) is square in pixels too, so the map's aspect is 1:1.
+fn check_png(path: &std::path::Path, colours: &[[u8; 3]]) {
+    let png = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    assert_eq!(png.dimensions(), (1400, 800), "{}", path.display());
+    for colour in colours {
+        let n = png.pixels().filter(|p| p.0 == *colour).count();
+        assert!(n >= 20, "{}: colour {colour:?} drawn on {n} pixels", path.display());
+    }
+    let wall: Vec<(u32, u32)> = png
+        .enumerate_pixels()
+        .filter(|(_, _, p)| p.0 == WALL)
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    let span = |v: &mut dyn Iterator<Item = u32>| {
+        let (lo, hi) = v.fold((u32::MAX, 0), |(a, b), x| (a.min(x), b.max(x)));
+        f64::from(hi - lo)
+    };
+    let width = span(&mut wall.iter().map(|p| p.0));
+    let height = span(&mut wall.iter().map(|p| p.1));
+    assert!(
+        (width / height - 1.0).abs() < 0.02,
+        "{}: the wall spans {width} × {height} px, not square",
+        path.display()
+    );
+}
+
 /// Runs one case of [`CASES`] (one test each, so they run in parallel).
 fn check(case: usize) {
     {
@@ -118,6 +166,9 @@ fn check(case: usize) {
             "estimate.svg",
         ] {
             assert!(dir.path().join(file).exists(), "{world}: no {file}");
+        }
+        for (png, colours) in PLOTS {
+            check_png(&dir.path().join(png), colours);
         }
         if world == "fig11" {
             // The 90° turn as 10 steps of 4.165 mm (52.06 pulses): the rounding is carried, so the

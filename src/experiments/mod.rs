@@ -207,7 +207,7 @@ pub fn plot_sim(trace: &SimTrace, dir: &Path) -> Result<(), ExperimentError> {
             3,
         );
     }
-    fig.save_svg(dir.join("paths.svg"))?;
+    fig.save(dir.join("paths"))?;
     Ok(())
 }
 
@@ -223,6 +223,7 @@ pub fn paths_figure(
     let mut fig = Figure::new(&format!(
         "{name}: truth (black), dead reckoning (orange), FastSLAM mean (blue)"
     ))
+    .axes("x (m)", "y (m)")
     .path("truth", &xy(paths[0]), Color::BLACK)
     .path("dead reckoning", &xy(paths[1]), Color::ORANGE)
     .path("FastSLAM mean", &xy(paths[2]), Color::BLUE)

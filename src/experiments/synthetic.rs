@@ -354,7 +354,7 @@ pub fn plot(trace: &SyntheticTrace, dir: &Path) -> Result<(), ExperimentError> {
     for (m, c) in &trace.map {
         fig = fig.ellipse(pt(m), c, 2.0, Color::RED);
     }
-    fig.save_svg(dir.join("paths.svg"))?;
+    fig.save(dir.join("paths"))?;
     let cloud: Vec<_> = trace
         .clouds
         .iter()
@@ -364,6 +364,6 @@ pub fn plot(trace: &SyntheticTrace, dir: &Path) -> Result<(), ExperimentError> {
         .points("particles", &cloud, Color::GREY, 1)
         .path("truth", &xy(&trace.truth), Color::BLACK)
         .points("true landmarks", &truth_lm, Color::BLACK, 4)
-        .save_svg(dir.join("particles.svg"))?;
+        .save(dir.join("particles"))?;
     Ok(())
 }

@@ -354,6 +354,7 @@ pub fn run(
 /// Writes `map.svg`: the aligned path, the GPS fixes and the map.
 pub fn plot(trace: &VpTrace, dir: &Path) -> Result<(), ExperimentError> {
     Figure::new("Victoria Park: FastSLAM path (blue), GPS (green), trees (red)")
+        .axes("x (m)", "y (m)")
         .path(
             "FastSLAM",
             &trace.path.iter().map(pt).collect::<Vec<_>>(),
@@ -371,6 +372,6 @@ pub fn plot(trace: &VpTrace, dir: &Path) -> Result<(), ExperimentError> {
             Color::RED,
             2,
         )
-        .save_svg(dir.join("map.svg"))?;
+        .save(dir.join("map"))?;
     Ok(())
 }
