@@ -151,8 +151,43 @@ fn known_association_recovers_a_square_path_that_dead_reckoning_loses() {
     ] {
         assert!(v[key].is_number(), "{key}: {v}");
     }
-    for file in ["trajectory.csv", "map.csv", "paths.svg"] {
+    for file in ["trajectory.csv", "map.csv", "paths.svg", "paths.png"] {
         assert!(out.join(file).exists(), "{file}");
+    }
+    check_paths_png(&out.join("paths.png"));
+}
+
+/// Looks at `paths.png` (`khepera::plot`, 1400 × 800): the truth (black), dead reckoning
+/// (orange) and estimate (blue) are drawn on the map (the left 775 px), again in the legend at the
+/// top right, outside the data, and as the error chart's lines under it (dead reckoning and
+/// estimate).
+fn check_paths_png(path: &Path) {
+    let png = image::open(path).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (1400, 800));
+    let count = |colour: [u8; 3], inside: &dyn Fn(u32, u32) -> bool| {
+        png.enumerate_pixels()
+            .filter(|(x, y, p)| p.0 == colour && inside(*x, *y))
+            .count()
+    };
+    let map = |x: u32, _: u32| x < 775;
+    let legend = |x: u32, y: u32| x > 775 && y < 420;
+    let chart = |x: u32, y: u32| x > 775 && y > 460;
+    for (what, colour, in_chart) in [
+        ("truth", [0, 0, 0], false),
+        ("dead reckoning", [240, 140, 0], true),
+        ("estimate", [30, 60, 220], true),
+    ] {
+        let (m, l, c) = (
+            count(colour, &map),
+            count(colour, &legend),
+            count(colour, &chart),
+        );
+        assert!(m >= 200, "{what}: {m} pixels on the map");
+        assert!(l >= 20, "{what}: {l} pixels in the legend");
+        assert!(
+            !in_chart || c >= 100,
+            "{what}: {c} pixels in the error chart"
+        );
     }
 }
 

@@ -93,15 +93,32 @@ const CASES: [Case; 4] = [
 ];
 
 /// Colours the plots must show (`khepera::slam::plots`): the arena wall, the obstacles, the true
-/// path, the estimate, dead reckoning, the landmarks.
+/// path, the estimate, dead reckoning, the landmarks, the two ends of the particles' time ramp.
 const WALL: [u8; 3] = [90, 90, 90];
 const OBSTACLE: [u8; 3] = [150, 150, 150];
 const TRUTH: [u8; 3] = [0, 0, 0];
 const ESTIMATE: [u8; 3] = [30, 60, 220];
 const DEAD_RECKONING: [u8; 3] = [240, 140, 0];
 const LANDMARK: [u8; 3] = [200, 0, 200];
+const FIRST_STEP: [u8; 3] = [250, 215, 110];
+const LAST_STEP: [u8; 3] = [70, 10, 110];
 
-/// Each PNG and the colours it must show.
+/// Whether a pixel is a particle of the first third of the run (pale yellow to orange) or of the
+/// last third (red to dark purple): `Color::ramp`, sampled in the legend at its two ends.
+fn early(p: [u8; 3]) -> bool {
+    p[0] >= 235 && (125..=220).contains(&p[1]) && (35..=115).contains(&p[2])
+}
+fn late(p: [u8; 3]) -> bool {
+    (65..=205).contains(&p[0]) && p[1] <= 35 && (55..=115).contains(&p[2])
+}
+
+/// Pixel width of the map block on the left of every figure (`khepera::plot`: 800 px high, a
+/// 40 px title, the square plotting area plus its axis labels); the legend and the error chart
+/// are to its right.
+const MAP_BLOCK: u32 = 775;
+
+/// Each PNG and the colours it must show both in the data and in the legend; each has the error
+/// chart (estimate and dead reckoning against the step) beside the map.
 const PLOTS: [(&str, &[[u8; 3]]); 3] = [
     ("truth.png", &[WALL, OBSTACLE, TRUTH]),
     ("particles.png", &[WALL, OBSTACLE, TRUTH, LANDMARK]),
@@ -111,33 +128,85 @@ const PLOTS: [(&str, &[[u8; 3]]); 3] = [
     ),
 ];
 
-/// Opens a plot's PNG: it decodes, shows each colour, and the arena's wall (square in mm in
-/// both worlds) is square in pixels too, so the map's aspect is 1:1.
+/// Opens a plot's PNG and looks at it: the arena's wall (square in mm in both worlds) is square
+/// in pixels, so the map's aspect is 1:1; every colour is drawn inside the wall (the data) and
+/// again to the right of it (its legend entry, outside the data, with the legend's text); the
+/// error chart's two lines are under the legend; particles of early and late steps both show.
 fn check_png(path: &std::path::Path, colours: &[[u8; 3]]) {
+    let name = path.display();
     let png = image::open(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
         .to_rgb8();
-    assert_eq!(png.dimensions(), (1400, 800), "{}", path.display());
-    for colour in colours {
-        let n = png.pixels().filter(|p| p.0 == *colour).count();
-        assert!(n >= 20, "{}: colour {colour:?} drawn on {n} pixels", path.display());
-    }
-    let wall: Vec<(u32, u32)> = png
-        .enumerate_pixels()
-        .filter(|(_, _, p)| p.0 == WALL)
-        .map(|(x, y, _)| (x, y))
-        .collect();
-    let span = |v: &mut dyn Iterator<Item = u32>| {
-        let (lo, hi) = v.fold((u32::MAX, 0), |(a, b), x| (a.min(x), b.max(x)));
-        f64::from(hi - lo)
+    assert_eq!(png.dimensions(), (1400, 800), "{name}");
+    let count = |colour: [u8; 3], inside: &dyn Fn(u32, u32) -> bool| {
+        png.enumerate_pixels()
+            .filter(|(x, y, p)| p.0 == colour && inside(*x, *y))
+            .count()
     };
-    let width = span(&mut wall.iter().map(|p| p.0));
-    let height = span(&mut wall.iter().map(|p| p.1));
+    // The wall: the rows and columns of the map with a long run of its colour (anti-aliased text
+    // has a few pixels of it too).
+    let (mut rows, mut cols) = (vec![0u32; 800], vec![0u32; MAP_BLOCK as usize]);
+    for (x, y, p) in png.enumerate_pixels() {
+        if p.0 == WALL && x < MAP_BLOCK {
+            rows[y as usize] += 1;
+            cols[x as usize] += 1;
+        }
+    }
+    let extent = |v: &[u32]| {
+        let long: Vec<u32> = (0..v.len() as u32)
+            .filter(|&i| v[i as usize] > 200)
+            .collect();
+        (
+            long.first().copied().unwrap_or(0),
+            long.last().copied().unwrap_or(0),
+        )
+    };
+    let ((x0, x1), (y0, y1)) = (extent(&cols), extent(&rows));
+    assert!(x1 > x0 + 100 && y1 > y0 + 100, "{name}: no arena wall");
+    let (width, height) = (f64::from(x1 - x0), f64::from(y1 - y0));
     assert!(
         (width / height - 1.0).abs() < 0.02,
-        "{}: the wall spans {width} × {height} px, not square",
-        path.display()
+        "{name}: the wall spans {width} × {height} px, not square"
     );
+    let data = |x: u32, y: u32| x > x0 && x < x1 && y > y0 && y < y1;
+    let outside = |x: u32, _: u32| x > x1 + 10;
+    for &colour in colours {
+        let (n, m) = (count(colour, &data), count(colour, &outside));
+        assert!(
+            n >= 20,
+            "{name}: colour {colour:?} on {n} pixels of the map"
+        );
+        assert!(
+            m >= 20,
+            "{name}: colour {colour:?} on {m} pixels of the legend"
+        );
+    }
+    if name.to_string().ends_with("particles.png") {
+        for (when, shade) in [("early", early as fn([u8; 3]) -> bool), ("late", late)] {
+            let n = png
+                .enumerate_pixels()
+                .filter(|(x, y, p)| data(*x, *y) && shade(p.0))
+                .count();
+            assert!(n >= 50, "{name}: {n} pixels of {when} particles");
+        }
+        for colour in [FIRST_STEP, LAST_STEP] {
+            let m = count(colour, &outside);
+            assert!(
+                m >= 20,
+                "{name}: the legend's ramp lacks {colour:?} ({m} pixels)"
+            );
+        }
+    }
+    let text = count(TRUTH, &outside);
+    assert!(text >= 500, "{name}: {text} black pixels of legend text");
+    let below = |x: u32, y: u32| x > MAP_BLOCK && y > 520;
+    for colour in [ESTIMATE, DEAD_RECKONING] {
+        let n = count(colour, &below);
+        assert!(
+            n >= 100,
+            "{name}: the error chart's {colour:?} line on {n} pixels"
+        );
+    }
 }
 
 /// Runs one case of [`CASES`] (one test each, so they run in parallel).

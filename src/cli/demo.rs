@@ -141,8 +141,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "trajectory.csv",
         "particles.csv",
         "truth.svg",
+        "truth.png",
         "particles.svg",
+        "particles.png",
         "estimate.svg",
+        "estimate.png",
         "truth.csv",
     ] {
         println!("  {}", args.out.join(f).display());

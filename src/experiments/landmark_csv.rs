@@ -317,7 +317,7 @@ fn match_one_to_one(map: &[(usize, Landmark)], truth: &[Vector2<f64>], radius: f
     out
 }
 
-/// Writes `trajectory.csv`, `map.csv` and `paths.svg` into `dir`, all or nothing: the files are
+/// Writes `trajectory.csv`, `map.csv`, `paths.svg` and `paths.png` into `dir`, all or nothing: the files are
 /// written into a fresh sibling directory first and moved into `dir` only when all are complete.
 pub fn write_outputs(trace: &CsvTrace, dir: &Path) -> Result<(), ExperimentError> {
     use std::fmt::Write as _;
@@ -354,9 +354,9 @@ pub fn write_outputs(trace: &CsvTrace, dir: &Path) -> Result<(), ExperimentError
             let p = staging.join(file);
             std::fs::write(&p, text).map_err(werr(&p))?;
         }
-        plot(trace, &staging.join("paths.svg"))?;
+        plot(trace, &staging.join("paths"))?;
         std::fs::create_dir_all(dir).map_err(werr(dir))?;
-        for file in ["trajectory.csv", "map.csv", "paths.svg"] {
+        for file in ["trajectory.csv", "map.csv", "paths.svg", "paths.png"] {
             std::fs::rename(staging.join(file), dir.join(file)).map_err(werr(&dir.join(file)))?;
         }
         Ok(())
@@ -365,20 +365,30 @@ pub fn write_outputs(trace: &CsvTrace, dir: &Path) -> Result<(), ExperimentError
     result
 }
 
-fn plot(trace: &CsvTrace, file: &Path) -> Result<(), ExperimentError> {
+/// Writes `STEM.svg` and `STEM.png`: [`super::paths_figure`] and, with a truth, the position
+/// error against the time beside it (the truth interpolated at each estimate's time).
+fn plot(trace: &CsvTrace, stem: &Path) -> Result<(), ExperimentError> {
     let truth: Vec<Pose> = trace
         .truth
         .iter()
         .map(|r| Pose::new(r.x, r.y, r.theta))
         .collect();
     let estimate: Vec<Pose> = trace.trajectory.iter().map(|(_, p)| *p).collect();
-    super::paths_figure(
+    let mut fig = super::paths_figure(
         "dataset csv",
         [&truth, &trace.dead_reckoning, &estimate],
         &trace.true_landmarks,
         &trace.map,
-    )
-    .save_svg(file)?;
+    );
+    if !trace.truth.is_empty() {
+        let rows = trace
+            .trajectory
+            .iter()
+            .zip(&trace.dead_reckoning)
+            .map(|(&(t, est), &dr)| (t, interpolate(&trace.truth, t), dr, est));
+        fig = fig.panel(super::error_chart("time (s)", rows));
+    }
+    fig.save(stem)?;
     Ok(())
 }
 

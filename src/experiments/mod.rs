@@ -11,7 +11,7 @@ use crate::fastslam::{
     Algorithm, Association, Config, FastSlamError, Landmark, Pose, ResampleMode,
 };
 use crate::input::{self, InputError};
-use crate::plot::{Color, Figure};
+use crate::plot::{Color, Figure, LineChart, Marker};
 
 pub mod bailey;
 pub mod csv_files;
@@ -190,8 +190,7 @@ pub struct SimTrace {
     pub waypoints: Vec<Vector2<f64>>,
 }
 
-/// Writes `paths.svg` for a simulated run: truth, dead reckoning, estimate, true and estimated
-/// landmarks with 2σ ellipses.
+/// Writes `paths.svg` and `paths.png` for a simulated run ([`paths_figure`], and the waypoints).
 pub fn plot_sim(trace: &SimTrace, dir: &Path) -> Result<(), ExperimentError> {
     let mut fig = paths_figure(
         &trace.report.scenario,
@@ -211,38 +210,90 @@ pub fn plot_sim(trace: &SimTrace, dir: &Path) -> Result<(), ExperimentError> {
     Ok(())
 }
 
-/// The paths figure of a run: truth, dead reckoning and estimate (`paths` in that order), true
-/// and estimated landmarks with 2σ ellipses.
+/// The paths figure of a run: truth, dead reckoning and estimate (`paths` in that order) with
+/// their start and end poses, true and estimated landmarks with 2σ ellipses, axes in m; beside
+/// it the position error of the estimate and of dead reckoning against the step when the three
+/// paths have a pose at every step.
 pub fn paths_figure(
     name: &str,
     paths: [&[Pose]; 3],
     true_landmarks: &[Vector2<f64>],
     map: &[(usize, Landmark)],
 ) -> Figure {
-    let xy = |p: &[Pose]| p.iter().map(|q| (q.x, q.y)).collect::<Vec<_>>();
     let mut fig = Figure::new(&format!(
-        "{name}: truth (black), dead reckoning (orange), FastSLAM mean (blue)"
+        "{name}: truth, dead reckoning and the FastSLAM estimate"
     ))
-    .axes("x (m)", "y (m)")
-    .path("truth", &xy(paths[0]), Color::BLACK)
-    .path("dead reckoning", &xy(paths[1]), Color::ORANGE)
-    .path("FastSLAM mean", &xy(paths[2]), Color::BLUE)
-    .points(
-        "true landmarks",
-        &true_landmarks.iter().map(pt).collect::<Vec<_>>(),
-        Color::BLACK,
-        4,
-    )
-    .points(
-        "estimated landmarks",
-        &map.iter().map(|(_, l)| pt(&l.mean)).collect::<Vec<_>>(),
-        Color::RED,
-        3,
-    );
+    .axes("x (m)", "y (m)");
+    for (label, path, color) in [
+        ("truth", paths[0], Color::BLACK),
+        ("dead reckoning", paths[1], Color::ORANGE),
+        ("FastSLAM mean", paths[2], Color::BLUE),
+    ] {
+        fig = path_with_ends(fig, label, path, color);
+    }
+    fig = fig
+        .points(
+            "true landmarks",
+            &true_landmarks.iter().map(pt).collect::<Vec<_>>(),
+            Color::BLACK,
+            4,
+        )
+        .points(
+            "estimated landmarks",
+            &map.iter().map(|(_, l)| pt(&l.mean)).collect::<Vec<_>>(),
+            Color::RED,
+            3,
+        );
     for (_, l) in map {
-        fig = fig.ellipse(pt(&l.mean), &l.cov, 2.0, Color::RED);
+        fig = fig.labelled_ellipse("2σ ellipse", pt(&l.mean), &l.cov, 2.0, Color::RED);
+    }
+    let [truth, dr, est] = paths;
+    if !truth.is_empty() && truth.len() == dr.len() && truth.len() == est.len() {
+        let rows = (0..truth.len()).map(|k| (k as f64, Some(truth[k]), dr[k], est[k]));
+        fig = fig.panel(error_chart("step", rows));
     }
     fig
+}
+
+/// A path in `color` with its start (circle) and end (square) markers, each with an arrow along
+/// the heading.
+pub fn path_with_ends(fig: Figure, label: &str, path: &[Pose], color: Color) -> Figure {
+    let xy: Vec<_> = path.iter().map(|q| (q.x, q.y)).collect();
+    let fig = fig.path(label, &xy, color);
+    match (path.first(), path.last()) {
+        (Some(a), Some(b)) => fig
+            .pose(
+                &format!("{label}: start"),
+                (a.x, a.y, a.theta),
+                color,
+                Marker::Start,
+            )
+            .pose(
+                &format!("{label}: end"),
+                (b.x, b.y, b.theta),
+                color,
+                Marker::End,
+            ),
+        _ => fig,
+    }
+}
+
+/// The position error (m) of the estimate and of dead reckoning against the truth over
+/// `rows` of `(x, truth, dead reckoning, estimate)`; rows without a truth are skipped.
+pub fn error_chart(
+    x_label: &str,
+    rows: impl Iterator<Item = (f64, Option<Pose>, Pose, Pose)>,
+) -> LineChart {
+    let (mut slam, mut dead) = (Vec::new(), Vec::new());
+    for (x, truth, dr, est) in rows {
+        if let Some(t) = truth {
+            slam.push((x, (est.xy() - t.xy()).norm()));
+            dead.push((x, (dr.xy() - t.xy()).norm()));
+        }
+    }
+    LineChart::new("position error against the truth", x_label, "error (m)")
+        .series("FastSLAM mean", &slam, Color::BLUE)
+        .series("dead reckoning", &dead, Color::ORANGE)
 }
 
 /// `"fastslam1"` / `"fastslam2"`.

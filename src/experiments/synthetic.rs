@@ -13,7 +13,7 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 use rand::{rngs::StdRng, RngExt, SeedableRng};
 use serde::Serialize;
 
-use super::{pt, ExperimentError, FilterOptions};
+use super::{error_chart, path_with_ends, pt, ExperimentError, FilterOptions};
 use crate::fastslam::{
     pose_error, wrap_angle, Cloud, FastSlam, MotionModel, Observation, Pose, PoseIncrement,
     RangeBearing,
@@ -335,15 +335,21 @@ pub fn run(
     Ok((report, trace))
 }
 
-/// Writes `paths.svg` (truth, dead reckoning, filter, landmarks with 2σ ellipses) and
-/// `particles.svg` (every step's particle cloud) into `dir`.
+/// Writes `paths` (truth, dead reckoning, filter with start and end poses, landmarks with 2σ
+/// ellipses, the position error against the step beside) and `particles` (every step's particle
+/// cloud coloured by the step, the same error beside) into `dir`, each as SVG and PNG.
 pub fn plot(trace: &SyntheticTrace, dir: &Path) -> Result<(), ExperimentError> {
-    let xy = |p: &[Pose]| p.iter().map(|q| (q.x, q.y)).collect::<Vec<_>>();
     let truth_lm: Vec<_> = LANDMARKS.to_vec();
-    let mut fig = Figure::new("synthetic: truth (black), dead reckoning (orange), FastSLAM (blue)")
-        .path("truth", &xy(&trace.truth), Color::BLACK)
-        .path("dead reckoning", &xy(&trace.dead_reckoning), Color::ORANGE)
-        .path("FastSLAM mean", &xy(&trace.filtered), Color::BLUE)
+    let mut fig = Figure::new("synthetic: truth, dead reckoning and the FastSLAM estimate")
+        .axes("x (m)", "y (m)");
+    for (label, path, color) in [
+        ("truth", &trace.truth, Color::BLACK),
+        ("dead reckoning", &trace.dead_reckoning, Color::ORANGE),
+        ("FastSLAM mean", &trace.filtered, Color::BLUE),
+    ] {
+        fig = path_with_ends(fig, label, path, color);
+    }
+    fig = fig
         .points("true landmarks", &truth_lm, Color::BLACK, 4)
         .points(
             "estimated landmarks",
@@ -352,18 +358,35 @@ pub fn plot(trace: &SyntheticTrace, dir: &Path) -> Result<(), ExperimentError> {
             3,
         );
     for (m, c) in &trace.map {
-        fig = fig.ellipse(pt(m), c, 2.0, Color::RED);
+        fig = fig.labelled_ellipse("2σ ellipse", pt(m), c, 2.0, Color::RED);
     }
+    let rows = trace
+        .truth
+        .iter()
+        .zip(&trace.dead_reckoning)
+        .zip(&trace.filtered)
+        .enumerate()
+        .map(|(k, ((t, d), f))| (k as f64, Some(*t), *d, *f));
+    let errors = error_chart("step", rows);
+    fig = fig.panel(errors.clone());
     fig.save(dir.join("paths"))?;
+    let last = trace.clouds.len().saturating_sub(1).max(1) as f64;
     let cloud: Vec<_> = trace
         .clouds
         .iter()
-        .flat_map(|c| c.poses.iter().map(|p| (p.x, p.y)))
+        .enumerate()
+        .flat_map(|(k, c)| {
+            let colour = Color::ramp(k as f64 / last);
+            c.poses.iter().map(move |p| ((p.x, p.y), colour))
+        })
         .collect();
-    Figure::new("synthetic: particles at every step")
-        .points("particles", &cloud, Color::GREY, 1)
-        .path("truth", &xy(&trace.truth), Color::BLACK)
+    let xy: Vec<_> = trace.truth.iter().map(|q| (q.x, q.y)).collect();
+    Figure::new("synthetic: the particles at every step")
+        .axes("x (m)", "y (m)")
+        .cloud("particles, by step (pale: first, dark: last)", &cloud, 1)
+        .path("truth", &xy, Color::BLACK)
         .points("true landmarks", &truth_lm, Color::BLACK, 4)
+        .panel(errors)
         .save(dir.join("particles"))?;
     Ok(())
 }

@@ -21,7 +21,7 @@ use crate::fastslam::{
     merge_by_time, p0_from_gate, Ackermann, Association, Event, FastSlam, Observation,
     PerceptualRange, Pose, RangeBearing, SteerControl, SteerNoise, ZeroOrderHold,
 };
-use crate::plot::{Color, Figure};
+use crate::plot::{Color, Figure, LineChart, Marker};
 
 /// Latest time stamp accepted in the data files, s (the recording lasts about 26 minutes).
 pub const MAX_TIME_S: f64 = 1e6;
@@ -187,6 +187,8 @@ pub struct VpTrace {
     pub path: Vec<Vector2<f64>>,
     /// GPS fixes used.
     pub gps: Vec<Vector2<f64>>,
+    /// `(s since the start, m)`: the aligned estimate's distance from each GPS fix.
+    pub gps_error: Vec<(f64, f64)>,
     /// The best map, aligned.
     pub map: Vec<Vector2<f64>>,
 }
@@ -267,7 +269,7 @@ pub fn run(
     };
     let mut hold = ZeroOrderHold::new(t0, still, 0.05, 10.0);
     let (mut est_at_gps, mut gps_used, mut path) = (Vec::new(), Vec::new(), Vec::new());
-    let mut cov_at_gps = Vec::new();
+    let (mut cov_at_gps, mut gps_times) = (Vec::new(), Vec::new());
     let (mut observations, mut scans) = (0usize, 0usize);
     let start = Instant::now();
     for (t, event) in merge_by_time(controls, measurements) {
@@ -279,6 +281,7 @@ pub fn run(
                 est_at_gps.push(slam.mean_pose());
                 cov_at_gps.push(slam.pose_covariance().fixed_view::<2, 2>(0, 0).into_owned());
                 gps_used.push(fix);
+                gps_times.push(t - t0);
             }
             Event::Control(u) => {
                 hold.advance_to(t, |u| slam.predict(u, &mut rng));
@@ -298,6 +301,11 @@ pub fn run(
     let fit: Rigid2 = fit_rigid(&est_xy, &gps_used);
     let aligned: Vec<_> = est_xy.iter().map(|p| fit.apply(p)).collect();
     let rmse = super::metrics::rmse(aligned.iter().copied().zip(gps_used.iter().copied()));
+    let gps_error = gps_times
+        .iter()
+        .zip(aligned.iter().zip(&gps_used))
+        .map(|(&t, (a, g))| (t, (a - g).norm()))
+        .collect();
     let (s, c) = fit.theta.sin_cos();
     let rot = nalgebra::Matrix2::new(c, -s, s, c);
     let nees: Vec<f64> = aligned
@@ -347,31 +355,54 @@ pub fn run(
         report,
         path: path.iter().map(|p| fit.apply(p)).collect(),
         gps: gps_used,
+        gps_error,
         map: best.iter().map(|(_, l)| fit.apply(&l.mean)).collect(),
     })
 }
 
-/// Writes `map.svg`: the aligned path, the GPS fixes and the map.
+/// Writes `map.svg` and `map.png`: the aligned path with its start and end (heading along the
+/// path), the GPS fixes and the map, axes in m; beside it the estimate's distance from each GPS
+/// fix against the time (the recording has no dead reckoning to draw beside it).
 pub fn plot(trace: &VpTrace, dir: &Path) -> Result<(), ExperimentError> {
-    Figure::new("Victoria Park: FastSLAM path (blue), GPS (green), trees (red)")
+    let path: Vec<_> = trace.path.iter().map(pt).collect();
+    let heading = |a: &Vector2<f64>, b: &Vector2<f64>| (b.y - a.y).atan2(b.x - a.x);
+    let mut fig = Figure::new("Victoria Park: the FastSLAM path, GPS and the trees")
         .axes("x (m)", "y (m)")
-        .path(
-            "FastSLAM",
-            &trace.path.iter().map(pt).collect::<Vec<_>>(),
+        .path("FastSLAM mean", &path, Color::BLUE);
+    if let ([a, b, ..], [.., c, d]) = (trace.path.as_slice(), trace.path.as_slice()) {
+        fig = fig
+            .pose(
+                "FastSLAM mean: start",
+                (a.x, a.y, heading(a, b)),
+                Color::BLUE,
+                Marker::Start,
+            )
+            .pose(
+                "FastSLAM mean: end",
+                (d.x, d.y, heading(c, d)),
+                Color::BLUE,
+                Marker::End,
+            );
+    }
+    fig.points(
+        "GPS",
+        &trace.gps.iter().map(pt).collect::<Vec<_>>(),
+        Color::GREEN,
+        1,
+    )
+    .points(
+        "trees",
+        &trace.map.iter().map(pt).collect::<Vec<_>>(),
+        Color::RED,
+        2,
+    )
+    .panel(
+        LineChart::new("distance from GPS", "time (s)", "error (m)").series(
+            "FastSLAM mean",
+            &trace.gps_error,
             Color::BLUE,
-        )
-        .points(
-            "GPS",
-            &trace.gps.iter().map(pt).collect::<Vec<_>>(),
-            Color::GREEN,
-            1,
-        )
-        .points(
-            "trees",
-            &trace.map.iter().map(pt).collect::<Vec<_>>(),
-            Color::RED,
-            2,
-        )
-        .save(dir.join("map"))?;
+        ),
+    )
+    .save(dir.join("map"))?;
     Ok(())
 }

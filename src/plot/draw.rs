@@ -37,7 +37,8 @@ fn rgb(c: Color) -> RGBColor {
 fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
-        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err() {
+        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err()
+        {
             log::warn!("the bundled font could not be registered: plots will lack text");
         }
     });
@@ -47,7 +48,8 @@ fn register_font() {
 pub(super) fn svg(fig: &Figure, path: &Path) -> Result<(), PlotError> {
     register_font();
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
-    draw(fig, &root).and_then(|()| root.present().map_err(|e| e.to_string()))
+    draw(fig, &root)
+        .and_then(|()| root.present().map_err(|e| e.to_string()))
         .map_err(|message| PlotError::Draw {
             path: path.display().to_string(),
             message,
@@ -188,10 +190,7 @@ fn draw_map<DB: DrawingBackend>(fig: &Figure, area: &Area<DB>) -> Result<(), Str
                     (tip.0 + 0.35 * arrow * c, tip.1 + 0.35 * arrow * s)
                 };
                 let style = rgb(*color).stroke_width(2);
-                let lines = [
-                    vec![(x, y), tip],
-                    vec![head(0.45), tip, head(-0.45)],
-                ];
+                let lines = [vec![(x, y), tip], vec![head(0.45), tip, head(-0.45)]];
                 chart
                     .draw_series(lines.into_iter().map(|l| PathElement::new(l, style)))
                     .map_err(e)?;
@@ -284,9 +283,14 @@ fn draw_legend<DB: DrawingBackend>(
                     rgb(Color::ramp(f64::from(i) / 4.0)).filled(),
                 ))
             }),
-            Sample::Box(c) => area.draw(&Rectangle::new([(x0, y - 7), (x1, y + 7)], rgb(*c).filled())),
+            Sample::Box(c) => area.draw(&Rectangle::new(
+                [(x0, y - 7), (x1, y + 7)],
+                rgb(*c).filled(),
+            )),
             Sample::Ring(c) => area.draw(&Circle::new((mid, y), 8, rgb(*c).stroke_width(1))),
-            Sample::Pose(c, Marker::Start) => area.draw(&Circle::new((mid, y), 8, rgb(*c).stroke_width(2))),
+            Sample::Pose(c, Marker::Start) => {
+                area.draw(&Circle::new((mid, y), 8, rgb(*c).stroke_width(2)))
+            }
             Sample::Pose(c, Marker::End) => area.draw(&Rectangle::new(
                 [(mid - 6, y - 6), (mid + 6, y + 6)],
                 rgb(*c).filled(),
@@ -294,7 +298,11 @@ fn draw_legend<DB: DrawingBackend>(
             Sample::Header => Ok(()),
         }
         .map_err(e)?;
-        let at = if matches!(sample, Sample::Header) { x0 } else { x1 + 12 };
+        let at = if matches!(sample, Sample::Header) {
+            x0
+        } else {
+            x1 + 12
+        };
         area.draw_text(label, &text, (at, y - 9)).map_err(e)?;
         y += LEGEND_LINE;
     }
@@ -308,7 +316,9 @@ fn draw_chart<DB: DrawingBackend>(chart: &LineChart, area: &Area<DB>) -> Result<
     let finite = |v: f64| v.is_finite();
     let (x0, x1) = xs
         .filter(|v| finite(*v))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     let y1 = ys.filter(|v| finite(*v)).fold(0.0_f64, f64::max);
     let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
     let y1 = if y1 > 0.0 { y1 * 1.1 } else { 1.0 };

@@ -51,7 +51,11 @@ impl Color {
             (200.0, 30.0, 60.0),
             (70.0, 10.0, 110.0),
         ];
-        let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * (STOPS.len() - 1) as f64;
+        let t = if t.is_finite() {
+            t.clamp(0.0, 1.0)
+        } else {
+            0.0
+        } * (STOPS.len() - 1) as f64;
         let i = (t.floor() as usize).min(STOPS.len() - 2);
         let f = t - i as f64;
         let (a, b) = (STOPS[i], STOPS[i + 1]);
@@ -136,8 +140,11 @@ pub struct LineChart {
     title: String,
     x_label: String,
     y_label: String,
-    series: Vec<(String, Vec<(f64, f64)>, Color)>,
+    series: Vec<Series>,
 }
+
+/// One line of a [`LineChart`]: its label, its points and its colour.
+type Series = (String, Vec<(f64, f64)>, Color);
 
 impl LineChart {
     /// An empty chart.
@@ -278,7 +285,13 @@ impl Figure {
     }
 
     /// A pose `(x, y, heading rad)`: a marker with an arrow along the heading.
-    pub fn pose(mut self, label: &str, pose: (f64, f64, f64), color: Color, marker: Marker) -> Self {
+    pub fn pose(
+        mut self,
+        label: &str,
+        pose: (f64, f64, f64),
+        color: Color,
+        marker: Marker,
+    ) -> Self {
         self.items.push(Item::Pose {
             label: label.into(),
             pose,
@@ -398,7 +411,11 @@ mod tests {
             .ellipse((0.0, 0.0), &Matrix2::identity(), 1.0, Color::BLUE)
             .rect("r", (0.2, 0.2), (0.4, 0.3), Color::GREY)
             .pose("start", (0.0, 0.0, 1.0), Color::BLACK, Marker::Start)
-            .panel(LineChart::new("e", "step", "error (m)").series("a", &[(0.0, 1.0), (1.0, 2.0)], Color::RED))
+            .panel(LineChart::new("e", "step", "error (m)").series(
+                "a",
+                &[(0.0, 1.0), (1.0, 2.0)],
+                Color::RED,
+            ))
             .save(dir.path().join("t"))
             .unwrap();
         let text = std::fs::read_to_string(&files[0]).unwrap();

@@ -31,6 +31,11 @@ const WALL_MM: f64 = 12.0;
 const ESTIMATE: Color = Color::BLUE;
 /// Dead reckoning's colour.
 const DEAD_RECKONING: Color = Color::ORANGE;
+/// Line widths, px: the true path under dead reckoning under the estimate, each wider than the
+/// next so that all three show where they coincide (an exact robot).
+const TRUTH_WIDTH: u32 = 6;
+/// See [`TRUTH_WIDTH`].
+const DEAD_RECKONING_WIDTH: u32 = 4;
 /// The landmarks' colour.
 const LANDMARKS: Color = Color::MAGENTA;
 
@@ -56,7 +61,12 @@ fn arena(mut fig: Figure, world: &World) -> Figure {
     }
     for o in &world.obstacles {
         for r in &o.rects {
-            fig = fig.rect("obstacle", (r.x_min, r.y_min), (r.x_max, r.y_max), Color::GREY);
+            fig = fig.rect(
+                "obstacle",
+                (r.x_min, r.y_min),
+                (r.x_max, r.y_max),
+                Color::GREY,
+            );
         }
         for &(x, y, rad) in &o.discs {
             fig = fig.labelled_ellipse(
@@ -159,7 +169,12 @@ impl Frame<'_> {
         };
         let mut fig = Figure::new(title).axes(axes.0, axes.1);
         if let Some(t) = self.truth {
-            fig = arena(fig, t.world).path("true path", &xy(&self.true_path), Color::BLACK);
+            fig = arena(fig, t.world).line(
+                "true path",
+                &xy(&self.true_path),
+                Color::BLACK,
+                TRUTH_WIDTH,
+            );
             fig = ends(fig, "truth", &self.true_path, Color::BLACK);
         }
         if let Some(chart) = &self.errors {
@@ -195,13 +210,23 @@ pub fn save_plots(
         let fig = frame.map(&format!("{}: the true path", t.world.name));
         written.extend(fig.save(dir.join("truth"))?);
     }
-    let last_step = record.particles.iter().map(|p| p.step).max().unwrap_or(0).max(1);
+    let last_step = record
+        .particles
+        .iter()
+        .map(|p| p.step)
+        .max()
+        .unwrap_or(0)
+        .max(1);
     let cloud: Vec<_> = record
         .particles
         .iter()
         .map(|p| (tf(p.x, p.y), Color::ramp(p.step as f64 / last_step as f64)))
         .collect();
-    let all_lm: Vec<(f64, f64)> = record.all_landmarks.iter().map(|&(x, y)| tf(x, y)).collect();
+    let all_lm: Vec<(f64, f64)> = record
+        .all_landmarks
+        .iter()
+        .map(|&(x, y)| tf(x, y))
+        .collect();
     let fig = frame
         .map(&format!("{title}: every particle at every step"))
         .cloud("particles, by step (pale: first, dark: last)", &cloud, 1)
@@ -210,13 +235,28 @@ pub fn save_plots(
     let landmarks: Vec<(f64, f64)> = record.map.landmarks.iter().map(|l| tf(l.x, l.y)).collect();
     let mut fig = frame
         .map(&format!("{title}: estimate, dead reckoning and truth"))
-        .path("dead reckoning (encoders)", &xy(&frame.odometry), DEAD_RECKONING)
-        .path("SLAM estimate (weighted mean)", &xy(&frame.estimate), ESTIMATE);
+        .line(
+            "dead reckoning (encoders)",
+            &xy(&frame.odometry),
+            DEAD_RECKONING,
+            DEAD_RECKONING_WIDTH,
+        )
+        .path(
+            "SLAM estimate (weighted mean)",
+            &xy(&frame.estimate),
+            ESTIMATE,
+        );
     fig = ends(fig, "dead reckoning", &frame.odometry, DEAD_RECKONING);
     fig = ends(fig, "estimate", &frame.estimate, ESTIMATE);
     fig = fig.points("landmarks (best particle)", &landmarks, LANDMARKS, 4);
     for l in &record.map.landmarks {
-        fig = fig.labelled_ellipse("landmark 2σ ellipse", tf(l.x, l.y), &rot(l.cov), 2.0, LANDMARKS);
+        fig = fig.labelled_ellipse(
+            "landmark 2σ ellipse",
+            tf(l.x, l.y),
+            &rot(l.cov),
+            2.0,
+            LANDMARKS,
+        );
     }
     written.extend(fig.save(dir.join("estimate"))?);
     Ok(written)
