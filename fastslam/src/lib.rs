@@ -55,6 +55,7 @@ mod error;
 mod estimate;
 mod filter;
 mod geometry;
+pub mod grid;
 mod map;
 mod measurement;
 mod motion;
