@@ -9,7 +9,9 @@ use clap::ValueEnum;
 use super::demo::run_on_emulator;
 use super::emulator::OdometryError;
 use super::filter::FilterArgs;
-use super::slam::{interrupt_flag, ModelArg, ModelArgs, SlamSettings, ASSOCIATION_HELP};
+use khepera::slam::mapper::GridSettings;
+
+use super::slam::{interrupt_flag, MapperArg, ModelArg, ModelArgs, SlamSettings, ASSOCIATION_HELP};
 
 /// `khepera slam-compare`.
 #[derive(Debug, clap::Args)]
@@ -78,6 +80,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     let name = format!("{world}-{model_name}-{resample}-{seed}").replace(':', "");
                     let settings = SlamSettings {
                         plan: None,
+                        mapper: MapperArg::Landmarks,
+                        grid_resolution_mm: 10.0,
+                        grid_likelihood_exponent: GridSettings::default().likelihood_exponent,
                         sensor_model: *model,
                         table: None,
                         filter: FilterArgs {

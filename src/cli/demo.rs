@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context as _};
 use khepera::client::{open_serial, ClientConfig};
+use khepera::slam::arenas;
 use khepera::slam::controller::RunRecord;
 use khepera::slam::plots::Truth;
 use khepera::slam::score::{score_run, Score};
@@ -32,7 +33,8 @@ pub struct Args {
     /// Output directory: map, trajectory, particles, plots, truth, score.json.
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
-    /// The emulator's world: fig11, fig15 (the report's arenas), empty or a world file.
+    /// The emulator's world: fig11, fig15 (the report's arenas), walls (walls and obstacles, for
+    /// grid SLAM), empty or a world file.
     #[arg(long, default_value = "fig11")]
     pub world: String,
     /// Seed of the emulator (sensor noise, wheel slip); the filter's seed is --seed.
@@ -65,6 +67,16 @@ pub fn run_on_emulator(
     interrupt: &AtomicBool,
 ) -> anyhow::Result<DemoRun> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    // `walls` is built here (khepera::slam::arenas) and handed to the emulator as a file.
+    let arena;
+    let world = if world == "walls" {
+        arena = out.join("walls.arena");
+        std::fs::write(&arena, arenas::walls())
+            .with_context(|| format!("writing {}", arena.display()))?;
+        arena.to_str().context("the output path is not UTF-8")?
+    } else {
+        world
+    };
     let truth_path = out.join("truth.csv");
     let mut emu = Emulator::start(world, &truth_path, emu_seed, odometry_error)?;
     let mut settings = settings.clone();

@@ -39,7 +39,18 @@ pub fn text(s: &Score) -> String {
         s.wall_landmarks,
         s.steps_matched,
         s.steps_total
-    )
+    ) + &match (s.map_precision, s.map_recall, s.map_iou) {
+        (p, r, Some(iou)) => {
+            let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2}"));
+            format!(
+                "\ngrid map over the {} cells the robot could have seen: precision {}, recall {}, IoU {iou:.2}",
+                s.map_cells_seen.unwrap_or(0),
+                f(p),
+                f(r)
+            )
+        }
+        _ => String::new(),
+    }
 }
 
 /// Runs `khepera score`.

@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use khepera::client::{Client, Transport};
 use khepera::fastslam::ResampleMode;
 use khepera::slam::controller::{self, ControllerConfig, RunRecord, StepView};
+use khepera::slam::mapper::{GridSettings, MapperConfig};
 use khepera::slam::plan::Plan;
 use khepera::slam::plots::Truth;
 use khepera::slam::score::parse_truth;
@@ -32,6 +33,15 @@ pub enum ModelArg {
     /// All sensors scored against the calibrated table, interpolated; needs --table (demo and
     /// slam-compare calibrate the emulator into one when it is not given).
     Likelihood,
+}
+
+/// The mapper flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MapperArg {
+    /// The report's landmark FastSLAM: one range-bearing sighting per step from --sensor-model.
+    Landmarks,
+    /// Grid FastSLAM: an occupancy grid per particle, all eight IR readings per step.
+    Grid,
 }
 
 /// The Khepera filter's model flags, shared by `slam`, `demo` and `slam-compare`.
@@ -73,9 +83,21 @@ pub const ASSOCIATION_HELP: &str =
 #[derive(Debug, Clone, clap::Args)]
 #[command(mut_arg("association", |a| a.help(ASSOCIATION_HELP).default_value("ml-greedy")))]
 pub struct SlamSettings {
-    /// The path: `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: fig11].
+    /// The path: `fig11`, `fig15` (the report's), `explore:SECONDS` (wall following for SECONDS
+    /// of motion, then back to where it met the wall) or a plan file (see docs/slam.md)
+    /// [default: fig11].
     #[arg(long)]
     pub plan: Option<String>,
+    /// What the filter maps: landmarks (the report's system) or an occupancy grid.
+    #[arg(long, value_enum, default_value_t = MapperArg::Landmarks)]
+    pub mapper: MapperArg,
+    /// The grid mapper's cell size, mm.
+    #[arg(long, default_value_t = 10.0)]
+    pub grid_resolution_mm: f64,
+    /// The grid mapper's exponent on the IR likelihood, in (0, 1] (below 1 tempers eight
+    /// overlapping, correlated cones).
+    #[arg(long, default_value_t = GridSettings::default().likelihood_exponent)]
+    pub grid_likelihood_exponent: f64,
     /// How proximity readings become range-bearing measurements.
     #[arg(long, value_enum, default_value_t = ModelArg::Weighted)]
     pub sensor_model: ModelArg,
@@ -197,7 +219,30 @@ impl SlamSettings {
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(1, |d| d.as_nanos() as u64)
         });
+        let mapper = match self.mapper {
+            MapperArg::Landmarks => MapperConfig::Landmarks,
+            MapperArg::Grid => {
+                if !(1.0..=100.0).contains(&self.grid_resolution_mm) {
+                    bail!(
+                        "--grid-resolution-mm {} is not in 1..=100",
+                        self.grid_resolution_mm
+                    );
+                }
+                if !(self.grid_likelihood_exponent > 0.0 && self.grid_likelihood_exponent <= 1.0) {
+                    bail!(
+                        "--grid-likelihood-exponent {} is not in (0, 1]",
+                        self.grid_likelihood_exponent
+                    );
+                }
+                MapperConfig::Grid(GridSettings {
+                    resolution_mm: self.grid_resolution_mm,
+                    likelihood_exponent: self.grid_likelihood_exponent,
+                    ..GridSettings::default()
+                })
+            }
+        };
         let config = ControllerConfig {
+            mapper,
             particles,
             resample,
             seed,
@@ -265,7 +310,7 @@ pub fn drive_observed<T: Transport>(
     interrupt: &AtomicBool,
     mut on_step: impl FnMut(&StepView<'_>),
 ) -> anyhow::Result<RunRecord> {
-    let bar = ProgressBar::new(prepared.plan.steps.len() as u64);
+    let bar = ProgressBar::new(controller::planned_steps(&prepared.plan, &prepared.config) as u64);
     if let Ok(style) =
         ProgressStyle::with_template("{spinner} slam {bar:40} {pos}/{len} steps {elapsed}")
     {
@@ -278,6 +323,7 @@ pub fn drive_observed<T: Transport>(
         &prepared.config,
         interrupt,
         |view| {
+            bar.set_length(view.steps as u64);
             bar.set_position(view.step as u64);
             on_step(view);
         },

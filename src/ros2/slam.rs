@@ -12,6 +12,7 @@ use khepera_protocol::RobotUnits;
 use nalgebra::{Matrix2, SymmetricEigen};
 
 use crate::slam::controller::StepView;
+use crate::slam::mapper::Mapper;
 use crate::slam::world::World;
 
 use super::error::Result;
@@ -217,7 +218,7 @@ impl SlamPublisher {
                 transform(stamp, &self.frames.odom, &self.frames.base, o.x, o.y, o.yaw),
             ],
         })?;
-        let p = view.filter.pose_covariance();
+        let p = view.mapper.pose_covariance();
         // mm², mm·rad, rad² → m², m·rad, rad².
         let scale = [1e-3, 1e-3, 1.0];
         let mut cov = Covariance::diagonal([0.0, 0.0, UNMEASURED, UNMEASURED, UNMEASURED, 0.0]);
@@ -237,14 +238,18 @@ impl SlamPublisher {
         self.particles.publish(PoseArray {
             header: Header::new(stamp, MAP_FRAME),
             poses: view
-                .filter
-                .particles()
+                .mapper
+                .poses()
                 .iter()
-                .map(|q| Pose::planar(q.pose.x / 1000.0, q.pose.y / 1000.0, q.pose.theta))
+                .map(|(q, _)| Pose::planar(q.x / 1000.0, q.y / 1000.0, q.theta))
                 .collect(),
         })?;
         let mut markers = vec![delete_all(stamp, "landmarks")];
-        for (id, l) in view.filter.best_map() {
+        let landmarks = match view.mapper {
+            Mapper::Landmarks(slam) => slam.best_map(),
+            Mapper::Grid(_) => Vec::new(),
+        };
+        for (id, l) in landmarks {
             let (a, b, angle) = ellipse(&l.cov, 2.0);
             let mut pose = Pose::planar(l.mean.x / 1000.0, l.mean.y / 1000.0, angle);
             pose.position.z = 0.001;

@@ -11,11 +11,16 @@
 //! margin) unless [`ControllerConfig::step_timeout`] fixes it; K and N are polled at a steady
 //! rate, at most one poll every [`ControllerConfig::poll_interval`], whatever the link speed.
 //!
+//! With the grid mapper ([`MapperConfig::Grid`]) the step's reading is the mean of the N taken
+//! once the move ended and [`GridSettings::rest_samples`] more at rest, and the filter weighs
+//! and maps all eight sensors with it. An exploration plan ([`Plan::explore`]) decides each move
+//! from that reading and the pose estimate.
+//!
 //! Whatever happens (the plan completes, the interrupt flag is raised, an error), the robot is
 //! sent D,0,0 and the run so far is returned, so the caller can save the map.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use khepera_protocol::{Profile, RobotUnits, WheelProfile};
 use rand::rngs::StdRng;
@@ -24,16 +29,20 @@ use thiserror::Error;
 
 use crate::client::{Client, ClientError, Transport};
 
-use super::link::{read_encoders, transient, MAX_POLL_FAILURES};
-use super::timing::{move_time_bound, DEFAULT_POLL_INTERVAL};
+use super::link::read_encoders;
+use super::moves::{execute_move, rest_readings};
+use super::timing::DEFAULT_POLL_INTERVAL;
+use crate::fastslam::grid::OccupancyGrid;
 use crate::fastslam::{
     Algorithm, Association, Config, DiffDrive, FastSlam, Observation, PerceptualRange, Pose,
     RangeBearing, ResampleMode, WheelTravel,
 };
 
+use super::explore::Explorer;
+use super::mapper::{grid_filter, GridSettings, Mapper, MapperConfig};
 use super::motion::SlipDrive;
 use super::output::{MapFile, MapLandmark, ParticleRow, PoseOut, TrajectoryRow, MAP_FORMAT};
-use super::plan::{Plan, StepKind};
+use super::plan::{Plan, Step, StepKind};
 use super::sensor::{AveragedReading, Measurement, SensorModel};
 
 /// The counters' safe range for C targets (the protocol allows ±(2²³ − 2)).
@@ -50,7 +59,8 @@ pub struct ControllerConfig {
     pub seed: u64,
     /// The position-mode profile (the report: J,40,96,40,96).
     pub profile: WheelProfile,
-    /// Longest a single move may take, wall clock (`None`: [`move_time_bound`] of each move).
+    /// Longest a single move may take, wall clock (`None`: [`super::timing::move_time_bound`] of
+    /// each move).
     pub step_timeout: Option<Duration>,
     /// Shortest time between two K/N polls (the IR readings refresh every 20 ms, so faster
     /// polls only repeat them). `ZERO` polls back to back: for the emulator's link clock, where
@@ -84,6 +94,8 @@ pub struct ControllerConfig {
     /// by default; [`Association::MaximumLikelihood`] for the joint one with tentative landmarks
     /// (measured in docs/results.md).
     pub association: Association,
+    /// Landmark or grid FastSLAM.
+    pub mapper: MapperConfig,
 }
 
 impl Default for ControllerConfig {
@@ -108,6 +120,7 @@ impl Default for ControllerConfig {
             measurement_std: None,
             observation_covariance: false,
             association: Association::GreedyMaximumLikelihood,
+            mapper: MapperConfig::Landmarks,
         }
     }
 }
@@ -155,6 +168,10 @@ pub struct RunRecord {
     pub map: MapFile,
     /// All particles' landmarks at the end `(x, y)`, for plots.
     pub all_landmarks: Vec<(f64, f64)>,
+    /// The grid mapper's most likely map (the best particle's grid) at the end.
+    pub grid: Option<OccupancyGrid>,
+    /// The most bytes the grid particles' cells took at any step (0 for landmarks).
+    pub map_bytes_peak: usize,
     /// How it ended (`None` = completed).
     pub error: Option<ControllerError>,
     /// The stop (D,0,0) at the end: `Ok` or the error it got.
@@ -186,40 +203,42 @@ struct Run<'a> {
     cfg: &'a ControllerConfig,
     plan: &'a Plan,
     model: &'a SensorModel,
-    slam: FastSlam<SlipDrive>,
+    mapper: Mapper,
     rng: StdRng,
     record_rows: Vec<TrajectoryRow>,
     particles: Vec<ParticleRow>,
     measurements: Vec<Option<Measurement>>,
     resamples: usize,
+    measured: usize,
+    map_bytes_peak: usize,
 }
 
 impl Run<'_> {
     /// What an observer sees after `step` (its row is the last one recorded).
-    fn view(&self, step: usize) -> Option<StepView<'_>> {
+    fn view(&self, step: usize, steps: usize) -> Option<StepView<'_>> {
         self.record_rows.last().map(|row| StepView {
             step,
-            steps: self.plan.steps.len(),
+            steps,
             row,
-            filter: &self.slam,
+            mapper: &self.mapper,
         })
     }
 
     fn snapshot(&mut self, d: StepData<'_>) {
         let step = d.step;
-        let mean = self.slam.mean_pose();
-        let cov = self.slam.pose_covariance();
-        let weights = self.slam.weights();
-        for (i, (p, w)) in self.slam.particles().iter().zip(&weights).enumerate() {
+        let mean = self.mapper.mean_pose();
+        let cov = self.mapper.pose_covariance();
+        for (i, (pose, weight)) in self.mapper.poses().into_iter().enumerate() {
             self.particles.push(ParticleRow {
                 step,
                 particle: i,
-                x: p.pose.x,
-                y: p.pose.y,
-                heading: p.pose.theta,
-                weight: *w,
+                x: pose.x,
+                y: pose.y,
+                heading: pose.theta,
+                weight,
             });
         }
+        self.map_bytes_peak = self.map_bytes_peak.max(self.mapper.map_bytes());
         self.record_rows.push(TrajectoryRow {
             step,
             kind: d.kind.to_string(),
@@ -255,44 +274,31 @@ impl Run<'_> {
             Some(ControllerError::Interrupted(_)) => "interrupted".to_string(),
             Some(e) => format!("error: {e}"),
         };
-        let pose = self.slam.mean_pose();
-        let landmarks = self
-            .slam
-            .merged_map(self.slam.config().confirm_after)
-            .into_iter()
-            .map(|(id, l)| MapLandmark {
-                id,
-                x: l.mean.x,
-                y: l.mean.y,
-                cov: [
-                    [l.cov[(0, 0)], l.cov[(0, 1)]],
-                    [l.cov[(1, 0)], l.cov[(1, 1)]],
-                ],
-                count: l.count,
-                observed: l.observed,
-            })
-            .collect();
-        let all_landmarks = self
-            .slam
-            .particles()
-            .iter()
-            .flat_map(|p| p.map.iter().map(|(_, l)| (l.mean.x, l.mean.y)))
-            .collect();
+        let pose = self.mapper.mean_pose();
+        let (landmarks, all_landmarks) = match &self.mapper {
+            Mapper::Landmarks(slam) => landmark_maps(slam),
+            Mapper::Grid(_) => (Vec::new(), Vec::new()),
+        };
         let map = MapFile {
             format: MAP_FORMAT.into(),
             frame: "start: the robot's start pose is (0, 0, 0), x forward at the start, y to its left; mm, rad".into(),
             plan: self.plan.name.clone(),
-            sensor_model: self.model.name().into(),
+            sensor_model: match self.cfg.mapper {
+                MapperConfig::Landmarks => self.model.name().into(),
+                MapperConfig::Grid(_) => "ir-beams".into(),
+            },
+            mapper: self.cfg.mapper.name().into(),
             particles: self.cfg.particles,
             resample: resample_name(self.cfg.resample),
             seed: self.cfg.seed,
             steps_planned: self.plan.steps.len(),
             steps_done: self.record_rows.len().saturating_sub(1),
             ended,
-            measurements: self.measurements.iter().filter(|m| m.is_some()).count(),
+            measurements: self.measured,
             resamples: self.resamples,
             pose: PoseOut { x: pose.x, y: pose.y, heading_rad: pose.theta },
             landmarks,
+            grid: None,
         };
         RunRecord {
             trajectory: self.record_rows,
@@ -300,17 +306,41 @@ impl Run<'_> {
             measurements: self.measurements,
             map,
             all_landmarks,
+            grid: self.mapper.best_grid().cloned(),
+            map_bytes_peak: self.map_bytes_peak,
             error,
             stop,
         }
     }
 }
 
-/// The FastSLAM filter the controller runs for `model` and `cfg`.
-pub fn make_filter(
-    model: &SensorModel,
-    cfg: &ControllerConfig,
-) -> Result<FastSlam<SlipDrive>, ControllerError> {
+/// The best particle's landmarks for `map.json`, and every particle's landmarks for plots.
+fn landmark_maps(slam: &FastSlam<SlipDrive>) -> (Vec<MapLandmark>, Vec<(f64, f64)>) {
+    let landmarks = slam
+        .merged_map(slam.config().confirm_after)
+        .into_iter()
+        .map(|(id, l)| MapLandmark {
+            id,
+            x: l.mean.x,
+            y: l.mean.y,
+            cov: [
+                [l.cov[(0, 0)], l.cov[(0, 1)]],
+                [l.cov[(1, 0)], l.cov[(1, 1)]],
+            ],
+            count: l.count,
+            observed: l.observed,
+        })
+        .collect();
+    let all = slam
+        .particles()
+        .iter()
+        .flat_map(|p| p.map.iter().map(|(_, l)| (l.mean.x, l.mean.y)))
+        .collect();
+    (landmarks, all)
+}
+
+/// The motion model for `cfg`: its wheel noise and slip.
+fn motion(cfg: &ControllerConfig) -> Result<SlipDrive, ControllerError> {
     let drive = DiffDrive {
         wheel_base: cfg.units.wheel_base_mm,
         noise_per_mm: cfg.noise_per_mm,
@@ -322,10 +352,18 @@ pub fn make_filter(
             cfg.slip
         )));
     }
-    let motion = SlipDrive {
+    Ok(SlipDrive {
         drive,
         slip: cfg.slip,
-    };
+    })
+}
+
+/// The landmark FastSLAM filter the controller runs for `model` and `cfg`.
+pub fn make_filter(
+    model: &SensorModel,
+    cfg: &ControllerConfig,
+) -> Result<FastSlam<SlipDrive>, ControllerError> {
+    let motion = motion(cfg)?;
     let r = match cfg.measurement_std {
         Some((sr, sb)) if sr > 0.0 && sb > 0.0 && sr.is_finite() && sb.is_finite() => {
             RangeBearing::from_std(sr, sb).r
@@ -366,12 +404,45 @@ pub fn make_filter(
 pub struct StepView<'a> {
     /// The step just done (0 = the start, before any move).
     pub step: usize,
-    /// Steps in the plan.
+    /// Steps in the plan (an exploration's: an estimate, at least `step`).
     pub steps: usize,
     /// Its trajectory row (encoders, mean pose, measurement).
     pub row: &'a TrajectoryRow,
     /// The filter after the step (particles, maps).
-    pub filter: &'a FastSlam<SlipDrive>,
+    pub mapper: &'a Mapper,
+}
+
+/// The filter `cfg.mapper` asks for.
+pub fn make_mapper(model: &SensorModel, cfg: &ControllerConfig) -> Result<Mapper, ControllerError> {
+    Ok(match &cfg.mapper {
+        MapperConfig::Landmarks => Mapper::Landmarks(Box::new(make_filter(model, cfg)?)),
+        MapperConfig::Grid(g) => Mapper::Grid(Box::new(
+            grid_filter(motion(cfg)?, g, cfg.particles, cfg.resample)
+                .map_err(ControllerError::Filter)?,
+        )),
+    })
+}
+
+/// Where the moves come from: the plan's list or the exploration behaviour.
+enum StepSource<'a> {
+    Fixed(std::slice::Iter<'a, Step>),
+    Explore(Box<Explorer>),
+}
+
+impl StepSource<'_> {
+    fn next(&mut self, reading: Option<&AveragedReading>, estimate: &Pose) -> Option<Step> {
+        match self {
+            StepSource::Fixed(steps) => steps.next().copied(),
+            StepSource::Explore(e) => e.next(reading, estimate),
+        }
+    }
+}
+
+/// The steps of `plan` for progress reports (an exploration's: an estimate).
+pub fn planned_steps(plan: &Plan, cfg: &ControllerConfig) -> usize {
+    plan.explore.map_or(plan.steps.len(), |e| {
+        e.expected_steps(&cfg.profile, cfg.units.mm_per_pulse)
+    })
 }
 
 /// Drives the robot through `plan`; `progress(step, steps)` is called after every step. Returns
@@ -400,17 +471,19 @@ pub fn run_observed<T: Transport>(
     interrupt: &AtomicBool,
     mut observe: impl FnMut(&StepView<'_>),
 ) -> Result<RunRecord, ControllerError> {
-    let slam = make_filter(model, cfg)?;
+    let mapper = make_mapper(model, cfg)?;
     let mut run = Run {
         cfg,
         plan,
         model,
-        slam,
+        mapper,
         rng: StdRng::seed_from_u64(cfg.seed),
         record_rows: Vec::new(),
         particles: Vec::new(),
         measurements: Vec::new(),
         resamples: 0,
+        measured: 0,
+        map_bytes_peak: 0,
     };
     let result = drive(robot, &mut run, interrupt, &mut observe);
     let stop = robot.stop().map_err(|e| e.to_string());
@@ -443,14 +516,24 @@ fn drive<T: Transport>(
         ess: cfg.particles as f64,
         resampled: false,
     });
-    if let Some(v) = run.view(0) {
+    let total = planned_steps(run.plan, cfg);
+    let mut source = match run.plan.explore {
+        Some(e) => StepSource::Explore(Box::new(Explorer::new(e, cfg.profile, mpp))),
+        None => StepSource::Fixed(run.plan.steps.iter()),
+    };
+    let rest_samples = match cfg.mapper {
+        MapperConfig::Grid(GridSettings { rest_samples, .. }) => Some(rest_samples),
+        MapperConfig::Landmarks => None,
+    };
+    if let Some(v) = run.view(0, total) {
         observe(&v);
     }
     // Planned travel still owed to each wheel, mm (carries the rounding to pulses forward).
     let mut owed = (0.0f64, 0.0f64);
-    let steps = run.plan.steps.clone();
-    for (k, step) in steps.iter().enumerate() {
-        let n = k + 1;
+    let mut last: Option<AveragedReading> = None;
+    let mut n = 0;
+    while let Some(step) = source.next(last.as_ref(), &run.mapper.mean_pose()) {
+        n += 1;
         if interrupt.load(Ordering::SeqCst) {
             return Err(ControllerError::Interrupted(n));
         }
@@ -463,96 +546,30 @@ fn drive<T: Transport>(
             enc = read_encoders(robot, Some((0, 0))).map_err(at(n))?;
         }
         let target = (enc.0 + dl, enc.1 + dr);
-        robot
-            .move_to(target.0 as i32, target.1 as i32)
-            .map_err(at(n))?;
-        let started = Instant::now();
-        let bound = cfg
-            .step_timeout
-            .unwrap_or_else(|| move_time_bound(dl, dr, cfg.profile));
-        let mut readings = Vec::new();
-        let mut polls: u32 = 0;
-        let mut failures = 0;
-        loop {
-            if interrupt.load(Ordering::SeqCst) {
-                return Err(ControllerError::Interrupted(n));
-            }
-            // Steady polling: poll k starts no earlier than k poll intervals after the move.
-            let slot = started + cfg.poll_interval * polls;
-            if let Some(wait) = slot.checked_duration_since(Instant::now()) {
-                std::thread::sleep(wait);
-            }
-            // A garbled or missing K or N reply (after the client's own retries) costs one poll,
-            // not the run; only a run of them, or a dead link, ends it.
-            let status = match robot.motion_status() {
-                Ok(s) => Some(s),
-                Err(e) if transient(&e) && failures < MAX_POLL_FAILURES => {
-                    failures += 1;
-                    log::warn!("step {n}: K failed ({e}); polling on");
-                    None
-                }
-                Err(e) => return Err(at(n)(e)),
-            };
-            match robot.read_proximity() {
-                Ok(r) => {
-                    readings.push(r);
-                    if status.is_some() {
-                        failures = 0;
-                    }
-                }
-                Err(e) if transient(&e) && failures < MAX_POLL_FAILURES => {
-                    failures += 1;
-                    log::warn!("step {n}: N failed ({e}); sample skipped");
-                }
-                Err(e) => return Err(at(n)(e)),
-            }
-            polls += 1;
-            if status.is_some_and(|s| s.on_target()) {
-                break;
-            }
-            if started.elapsed() > bound {
-                return Err(ControllerError::StepTimeout {
-                    step: n,
-                    timeout: bound,
-                    polls: polls as usize,
-                });
-            }
-        }
+        let readings = execute_move(robot, cfg, n, (dl, dr), target, interrupt)?;
         let after = read_encoders(robot, Some(target)).map_err(at(n))?;
         let travel = WheelTravel {
             left: (after.0 - enc.0) as f64 * mpp,
             right: (after.1 - enc.1) as f64 * mpp,
         };
         enc = after;
-        let reading = AveragedReading::mean_of(&readings);
-        let measurement = run.model.convert(&reading);
-        let info = match measurement {
-            Some(m) => {
-                // Optionally the likelihood model's own covariance, floored by the filter's R
-                // (never more confident than that); the report's models use R itself.
-                let obs = Observation::new(m.range, m.bearing);
-                let obs = if cfg.observation_covariance && run.model.has_own_covariance() {
-                    obs.with_covariance(m.covariance_at_least(&run.slam.sensor().r))
-                } else {
-                    obs
-                };
-                let s = run.slam.step(&travel, &[obs], &mut run.rng);
+        let (measurement, info, samples) = match rest_samples {
+            Some(extra) => {
+                let mut at_rest = rest_readings(robot, n, extra)?;
+                at_rest.extend(readings.last());
+                let reading = AveragedReading::mean_of(&at_rest);
+                let s = run.mapper.grid_step(&travel, &reading, &mut run.rng);
+                let s = s.expect("a grid mapper takes grid steps");
+                run.measured += usize::from(reading.samples > 0);
                 run.resamples += usize::from(s.resampled);
-                (s.effective_sample_size, s.resampled)
-            }
-            None if cfg.negative_evidence || run.slam.config().confirm_after > 1 => {
-                // No observation: the update only applies negative evidence and removes the
-                // tentative landmarks that should have been seen.
-                let s = run.slam.step(&travel, &[], &mut run.rng);
-                run.resamples += usize::from(s.resampled);
-                (s.effective_sample_size, s.resampled)
+                last = Some(reading);
+                (None, (s.effective_sample_size, s.resampled), at_rest.len())
             }
             None => {
-                run.slam.predict(&travel, &mut run.rng);
-                (
-                    crate::fastslam::effective_sample_size(&run.slam.weights()),
-                    false,
-                )
+                let reading = AveragedReading::mean_of(&readings);
+                last = Some(reading);
+                let (m, info) = landmark_step(run, &travel, &reading);
+                (m, info, readings.len())
             }
         };
         run.measurements.push(measurement);
@@ -566,14 +583,59 @@ fn drive<T: Transport>(
             kind,
             cmd: (step.left_mm, step.right_mm),
             enc,
-            samples: readings.len(),
+            samples,
             measurement: measurement.as_ref(),
             ess: info.0,
             resampled: info.1,
         });
-        if let Some(v) = run.view(n) {
+        if let Some(v) = run.view(n, total.max(n)) {
             observe(&v);
         }
     }
     Ok(())
+}
+
+/// A landmark FastSLAM step on the reading averaged over the move: `(measurement, (ESS,
+/// resampled))`.
+fn landmark_step(
+    run: &mut Run<'_>,
+    travel: &WheelTravel,
+    reading: &AveragedReading,
+) -> (Option<Measurement>, (f64, bool)) {
+    let cfg = run.cfg;
+    let Mapper::Landmarks(slam) = &mut run.mapper else {
+        unreachable!("landmark steps run on the landmark mapper");
+    };
+    let measurement = run.model.convert(reading);
+    let info = match measurement {
+        Some(m) => {
+            // Optionally the likelihood model's own covariance, floored by the filter's R
+            // (never more confident than that); the report's models use R itself.
+            let obs = Observation::new(m.range, m.bearing);
+            let obs = if cfg.observation_covariance && run.model.has_own_covariance() {
+                obs.with_covariance(m.covariance_at_least(&slam.sensor().r))
+            } else {
+                obs
+            };
+            let s = slam.step(travel, &[obs], &mut run.rng);
+            run.resamples += usize::from(s.resampled);
+            (s.effective_sample_size, s.resampled)
+        }
+        None if cfg.negative_evidence || slam.config().confirm_after > 1 => {
+            // No observation: the update only applies negative evidence and removes the
+            // tentative landmarks that should have been seen.
+            let s = slam.step(travel, &[], &mut run.rng);
+            run.resamples += usize::from(s.resampled);
+            (s.effective_sample_size, s.resampled)
+        }
+        None => {
+            slam.predict(travel, &mut run.rng);
+            (
+                crate::fastslam::effective_sample_size(&slam.weights()),
+                false,
+            )
+        }
+    };
+    run.measured += usize::from(measurement.is_some());
+    (measurement, info)
 }

@@ -9,9 +9,14 @@
 //! Modules: [`plan`] (the report's paths and plan files), [`sensor`] (weighted, look-up table,
 //! likelihood), [`world`] and [`score`] (ground truth and scores).
 
+pub mod arenas;
 pub mod controller;
+pub mod explore;
+pub mod grid;
 mod link;
+pub mod mapper;
 pub mod motion;
+mod moves;
 pub mod output;
 pub mod plan;
 pub mod plots;

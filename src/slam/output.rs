@@ -59,8 +59,11 @@ pub struct MapFile {
     pub frame: String,
     /// The plan's name.
     pub plan: String,
-    /// The sensor model's name.
+    /// The sensor model's name (`ir-beams` for the grid mapper).
     pub sensor_model: String,
+    /// `landmarks` or `grid` (files written before the grid mapper: landmarks).
+    #[serde(default = "landmarks_name")]
+    pub mapper: String,
     /// Number of particles.
     pub particles: usize,
     /// The resampling mode.
@@ -81,6 +84,39 @@ pub struct MapFile {
     pub pose: PoseOut,
     /// The best particle's landmarks.
     pub landmarks: Vec<MapLandmark>,
+    /// The grid mapper's most likely map: where it lies and the files that hold it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridFile>,
+}
+
+fn landmarks_name() -> String {
+    "landmarks".into()
+}
+
+/// The grid map's entry in `map.json`: the cells are in `image` (ROS `map_server` format, see
+/// [`crate::slam::grid::export`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridFile {
+    /// Cell side, mm.
+    pub resolution_mm: f64,
+    /// Start-frame position of the grid's lower-left corner, mm.
+    pub origin_mm: [f64; 2],
+    /// Cells along x.
+    pub width: usize,
+    /// Cells along y.
+    pub height: usize,
+    /// The PGM image (beside map.json).
+    pub image: String,
+    /// The map_server YAML.
+    pub yaml: String,
+    /// The PNG preview.
+    pub png: String,
+    /// Cells mapped occupied (probability above 0.65).
+    pub occupied_cells: usize,
+    /// Cells mapped free (probability below 0.196).
+    pub free_cells: usize,
+    /// The most bytes the particles' cells took at any step.
+    pub map_bytes_peak: usize,
 }
 
 impl MapFile {

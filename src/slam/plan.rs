@@ -11,6 +11,10 @@
 //! wheels 5 -5 3         # 3 steps of 5 mm on the left wheel and -5 mm on the right
 //! ```
 //!
+//! `explore:SECONDS` is the reactive wall-following plan of [`super::explore`]: its steps are
+//! decided from the readings while the robot moves, so [`Plan::steps`] is empty and
+//! [`Plan::explore`] holds its settings.
+//!
 //! A turn of 90° is 41.65 mm per wheel in opposite directions (the report's value, a 53 mm wheel
 //! base); other angles scale linearly. "right" is clockwise seen from above: left wheel forward.
 
@@ -19,6 +23,7 @@ use std::path::Path;
 
 use thiserror::Error;
 
+use super::explore::Explore;
 use crate::input::{read_text, InputError};
 
 /// Wheel travel per wheel for a 90° turn in place, mm (the report's value).
@@ -82,8 +87,10 @@ impl Step {
 pub struct Plan {
     /// The plan's name (`fig11`, `fig15` or the file name).
     pub name: String,
-    /// The steps, in order.
+    /// The steps, in order (empty for an exploration).
     pub steps: Vec<Step>,
+    /// The exploration behaviour that decides the steps instead (`explore:SECONDS`).
+    pub explore: Option<Explore>,
 }
 
 /// Why a plan could not be loaded.
@@ -110,14 +117,24 @@ pub enum PlanError {
     /// The plan has more than [`MAX_STEPS`] steps.
     #[error("plan {0} has more than {MAX_STEPS} steps")]
     TooLong(String),
+    /// `explore:SECONDS` with bad seconds.
+    #[error("plan {0}")]
+    Explore(String),
     /// Neither a built-in name nor an existing file.
-    #[error("unknown plan {0:?}: use fig11, fig15 or the path of a plan file")]
+    #[error("unknown plan {0:?}: use fig11, fig15, explore:SECONDS or the path of a plan file")]
     Unknown(String),
 }
 
 impl fmt::Display for Plan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} ({} steps)", self.name, self.steps.len())
+        match &self.explore {
+            Some(e) => write!(
+                f,
+                "{} (wall following for {} s of motion)",
+                self.name, e.seconds
+            ),
+            None => write!(f, "{} ({} steps)", self.name, self.steps.len()),
+        }
     }
 }
 
@@ -160,10 +177,17 @@ impl Plan {
         Some(Plan::parse(name, text).expect("built-in plans are valid"))
     }
 
-    /// A built-in name or the path of a plan file.
+    /// A built-in name, `explore:SECONDS` or the path of a plan file.
     pub fn load(spec: &str) -> Result<Plan, PlanError> {
         if let Some(plan) = Plan::builtin(spec) {
             return Ok(plan);
+        }
+        if let Some(explore) = Explore::parse(spec) {
+            return Ok(Plan {
+                name: spec.to_string(),
+                steps: Vec::new(),
+                explore: Some(explore.map_err(PlanError::Explore)?),
+            });
         }
         let path = Path::new(spec);
         if !path.exists() {
@@ -204,6 +228,7 @@ impl Plan {
         Ok(Plan {
             name: name.to_string(),
             steps,
+            explore: None,
         })
     }
 
@@ -434,5 +459,11 @@ mod tests {
             Plan::load("/nonexistent/plan"),
             Err(PlanError::Unknown(_))
         ));
+        assert!(matches!(
+            Plan::load("explore:-3"),
+            Err(PlanError::Explore(_))
+        ));
+        let e = Plan::load("explore:90").unwrap();
+        assert!(e.steps.is_empty() && e.explore.is_some_and(|x| x.seconds == 90.0));
     }
 }

@@ -26,6 +26,8 @@ use khepera_protocol::RobotUnits;
 
 use crate::fastslam::{DiffDrive, MotionModel, Pose, WheelTravel};
 
+use super::grid::export::Cropped;
+use super::grid::score::score_map;
 use super::output::{load_trajectory, read_bounded, MapFile, TrajectoryRow};
 use super::world::World;
 
@@ -75,6 +77,15 @@ pub struct Score {
     pub steps_matched: usize,
     /// Steps in the trajectory (including the start row).
     pub steps_total: usize,
+    /// Grid maps: of the seen cells mapped occupied, the share truly occupied (see
+    /// [`super::grid::score`]).
+    pub map_precision: Option<f64>,
+    /// Grid maps: of the seen cells truly occupied, the share mapped occupied.
+    pub map_recall: Option<f64>,
+    /// Grid maps: intersection over union of the occupied cells seen.
+    pub map_iou: Option<f64>,
+    /// Grid maps: cells the robot could have seen.
+    pub map_cells_seen: Option<usize>,
 }
 
 /// Parses the truth CSV: a header naming the columns (`x`, `y`, `heading` or `heading_rad` or
@@ -170,14 +181,9 @@ pub fn match_steps(trajectory: &[TrajectoryRow], truth: &[TruthRow]) -> Vec<Opti
         .collect()
 }
 
-/// Scores a run: its trajectory and map against the truth and the world.
-pub fn score(
-    trajectory: &[TrajectoryRow],
-    map: &MapFile,
-    truth: &[TruthRow],
-    world: &World,
-) -> Score {
-    let matches = match_steps(trajectory, truth);
+/// The run's start frame in the world: the truth's pose at the first matched step (else the
+/// first truth row).
+pub fn alignment(matches: &[Option<usize>], truth: &[TruthRow]) -> Alignment {
     let origin = matches
         .first()
         .copied()
@@ -186,7 +192,19 @@ pub fn score(
         .or_else(|| truth.first().copied())
         .map(|t| (t.x, t.y, t.heading))
         .unwrap_or((0.0, 0.0, 0.0));
-    let align = Alignment { origin };
+    Alignment { origin }
+}
+
+/// Scores a run: its trajectory and map against the truth and the world (the landmarks; a grid
+/// map is scored by [`score_run`], which reads its image).
+pub fn score(
+    trajectory: &[TrajectoryRow],
+    map: &MapFile,
+    truth: &[TruthRow],
+    world: &World,
+) -> Score {
+    let matches = match_steps(trajectory, truth);
+    let align = alignment(&matches, truth);
     let mut sq = Vec::new();
     let mut hq = Vec::new();
     for (row, m) in trajectory.iter().zip(&matches) {
@@ -241,6 +259,10 @@ pub fn score(
         landmarks: map.landmarks.len(),
         steps_matched: matches.iter().filter(|m| m.is_some()).count(),
         steps_total: trajectory.len(),
+        map_precision: None,
+        map_recall: None,
+        map_iou: None,
+        map_cells_seen: None,
     }
 }
 
@@ -284,7 +306,17 @@ pub fn score_run(truth_path: &Path, world: &World, run_dir: &Path) -> Result<Sco
     })?;
     let trajectory = load_trajectory(&run_dir.join("trajectory.csv"))?;
     let map = MapFile::load(&run_dir.join("map.json"))?;
-    Ok(score(&trajectory, &map, &truth, world))
+    let mut s = score(&trajectory, &map, &truth, world);
+    if let Some(entry) = &map.grid {
+        let grid = Cropped::load(run_dir, entry)?;
+        let align = alignment(&match_steps(&trajectory, &truth), &truth);
+        let m = score_map(&grid, &truth, world, &align);
+        s.map_precision = m.precision;
+        s.map_recall = m.recall;
+        s.map_iou = m.iou;
+        s.map_cells_seen = Some(m.cells_seen);
+    }
+    Ok(s)
 }
 
 /// How far the truth's first pose may lie from the world's start pose, mm.
@@ -387,6 +419,7 @@ mod tests {
             frame: String::new(),
             plan: "t".into(),
             sensor_model: "weighted".into(),
+            mapper: "landmarks".into(),
             particles: 1,
             resample: "auto".into(),
             seed: 0,
@@ -412,6 +445,7 @@ mod tests {
                     observed: 1,
                 })
                 .collect(),
+            grid: None,
         }
     }
 

@@ -5,11 +5,13 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::controller::RunRecord;
+use super::grid::export::crop;
 use super::output::{save_particles, save_trajectory};
 use super::plots::{save_plots, Truth};
 
 /// Writes `map.json`, `trajectory.csv`, `particles.csv` and the plots into `dir` (created if
-/// needed); returns the files written.
+/// needed), and for the grid mapper `map.pgm`, `map.yaml` and `map.png`; returns the files
+/// written.
 pub fn save_run(
     dir: &Path,
     record: &RunRecord,
@@ -18,8 +20,13 @@ pub fn save_run(
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let io = |p: &Path, e: std::io::Error| format!("cannot write {}: {e}", p.display());
     let mut files = Vec::new();
+    let mut map_file = record.map.clone();
+    if let Some(grid) = &record.grid {
+        map_file.grid = Some(crop(grid).save(dir, record.map_bytes_peak)?);
+        files.extend(["map.pgm", "map.yaml", "map.png"].map(|f| dir.join(f)));
+    }
     let map = dir.join("map.json");
-    record.map.save(&map).map_err(|e| io(&map, e))?;
+    map_file.save(&map).map_err(|e| io(&map, e))?;
     files.push(map);
     let traj = dir.join("trajectory.csv");
     save_trajectory(&traj, &record.trajectory).map_err(|e| io(&traj, e))?;
@@ -44,13 +51,22 @@ pub fn summary(record: &RunRecord) -> String {
         "{} steps of {} ({}), {} with a measurement ({} model), {} resamplings, {} particles, seed {}",
         m.steps_done, m.steps_planned, m.plan, m.measurements, m.sensor_model, m.resamples, m.particles, m.seed
     );
+    let map = match &record.grid {
+        Some(g) => format!(
+            "a grid of {} × {} cells of {} mm in the best particle's map ({:.1} MB of cells at most)",
+            g.geometry().width,
+            g.geometry().height,
+            g.geometry().resolution,
+            record.map_bytes_peak as f64 / 1e6
+        ),
+        None => format!("{} landmarks in the best particle's map", m.landmarks.len()),
+    };
     let _ = writeln!(
         s,
-        "final pose (start frame): x {:.1} mm, y {:.1} mm, heading {:.1}°; {} landmarks in the best particle's map",
+        "final pose (start frame): x {:.1} mm, y {:.1} mm, heading {:.1}°; {map}",
         m.pose.x,
         m.pose.y,
         m.pose.heading_rad.to_degrees(),
-        m.landmarks.len()
     );
     let _ = write!(
         s,
