@@ -43,10 +43,11 @@ pub fn text(s: &Score) -> String {
         (p, r, Some(iou)) => {
             let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2}"));
             format!(
-                "\ngrid map over the {} cells the robot could have seen: precision {}, recall {}, IoU {iou:.2}",
+                "\ngrid map over the {} cells the robot could have seen: precision {}, recall {}, IoU {iou:.2} (within one cell {})",
                 s.map_cells_seen.unwrap_or(0),
                 f(p),
-                f(r)
+                f(r),
+                f(s.map_iou_1cell)
             )
         }
         _ => String::new(),

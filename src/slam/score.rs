@@ -84,6 +84,8 @@ pub struct Score {
     pub map_recall: Option<f64>,
     /// Grid maps: intersection over union of the occupied cells seen.
     pub map_iou: Option<f64>,
+    /// Grid maps: the same with a tolerance of one cell.
+    pub map_iou_1cell: Option<f64>,
     /// Grid maps: cells the robot could have seen.
     pub map_cells_seen: Option<usize>,
 }
@@ -262,6 +264,7 @@ pub fn score(
         map_precision: None,
         map_recall: None,
         map_iou: None,
+        map_iou_1cell: None,
         map_cells_seen: None,
     }
 }
@@ -314,6 +317,7 @@ pub fn score_run(truth_path: &Path, world: &World, run_dir: &Path) -> Result<Sco
         s.map_precision = m.precision;
         s.map_recall = m.recall;
         s.map_iou = m.iou;
+        s.map_iou_1cell = m.iou_1cell;
         s.map_cells_seen = Some(m.cells_seen);
     }
     Ok(s)

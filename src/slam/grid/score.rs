@@ -40,6 +40,8 @@ pub struct MapScore {
     pub recall: Option<f64>,
     /// Intersection over union of the occupied cells.
     pub iou: Option<f64>,
+    /// The IoU with a tolerance of one cell (see the module's description).
+    pub iou_1cell: Option<f64>,
     /// Cells the robot could have seen.
     pub cells_seen: usize,
 }
@@ -102,6 +104,7 @@ pub fn score_map(map: &Cropped, truth: &[TruthRow], world: &World, align: &Align
             precision: None,
             recall: None,
             iou: None,
+            iou_1cell: None,
             cells_seen: 0,
         };
     }
@@ -150,20 +153,40 @@ pub fn score_map(map: &Cropped, truth: &[TruthRow], world: &World, align: &Align
             }
         }
     }
+    let mapped: Vec<bool> = (0..w * h)
+        .map(|k| {
+            let (x, y) = geometry.centre(k % w, k / w);
+            map.at(x, y) == OCCUPIED
+        })
+        .collect();
+    // Whether `cells` holds a true cell on (ix, iy) or among its eight neighbours.
+    let near = |cells: &[bool], ix: usize, iy: usize| {
+        (iy.saturating_sub(1)..(iy + 2).min(h))
+            .any(|y| (ix.saturating_sub(1)..(ix + 2).min(w)).any(|x| cells[y * w + x]))
+    };
     let (mut tp, mut fp, mut fn_) = (0usize, 0usize, 0usize);
+    let (mut found, mut missed, mut false_) = (0usize, 0usize, 0usize);
     for iy in 0..h {
         for ix in 0..w {
             let k = iy * w + ix;
             if !seen[k] {
                 continue;
             }
-            let (x, y) = geometry.centre(ix, iy);
-            let mapped = map.at(x, y) == OCCUPIED;
-            match (mapped, truth_occ[k]) {
+            match (mapped[k], truth_occ[k]) {
                 (true, true) => tp += 1,
                 (true, false) => fp += 1,
                 (false, true) => fn_ += 1,
                 (false, false) => {}
+            }
+            if truth_occ[k] {
+                if near(&mapped, ix, iy) {
+                    found += 1;
+                } else {
+                    missed += 1;
+                }
+            }
+            if mapped[k] && !near(&truth_occ, ix, iy) {
+                false_ += 1;
             }
         }
     }
@@ -172,6 +195,7 @@ pub fn score_map(map: &Cropped, truth: &[TruthRow], world: &World, align: &Align
         precision: ratio(tp, tp + fp),
         recall: ratio(tp, tp + fn_),
         iou: ratio(tp, tp + fp + fn_),
+        iou_1cell: ratio(found, found + missed + false_),
         cells_seen: seen.iter().filter(|s| **s).count(),
     }
 }
@@ -218,11 +242,20 @@ mod tests {
         let perfect = build(0.0);
         assert!(perfect.cells_seen > 100, "{perfect:?}");
         assert_eq!(
-            (perfect.precision, perfect.recall, perfect.iou),
-            (Some(1.0), Some(1.0), Some(1.0))
+            (
+                perfect.precision,
+                perfect.recall,
+                perfect.iou,
+                perfect.iou_1cell
+            ),
+            (Some(1.0), Some(1.0), Some(1.0), Some(1.0))
         );
-        let shifted = build(10.0);
+        // One cell (5 mm) off: strict IoU falls, the tolerant one forgives it; four cells not.
+        let shifted = build(5.0);
         assert!(shifted.iou.unwrap() < 0.8, "{shifted:?}");
+        assert!(shifted.iou_1cell.unwrap() > 0.95, "{shifted:?}");
+        let far = build(20.0);
+        assert!(far.iou_1cell.unwrap() < 0.5, "{far:?}");
         let empty = score_map(&crop(&OccupancyGrid::new(geometry)), &truth, &world, &align);
         assert_eq!((empty.precision, empty.recall), (None, Some(0.0)));
     }
