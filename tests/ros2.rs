@@ -387,3 +387,54 @@ fn over_tcp_and_replayed_from_its_session_log_the_node_publishes_the_same_odomet
     assert_eq!(odom(&a), odom(&b), "live {a}\nreplayed {b}");
     assert_eq!(a["counts"]["/scan"], b["counts"]["/scan"]);
 }
+
+#[test]
+fn slam_ros2_with_the_grid_mapper_records_the_map_as_an_occupancy_grid() {
+    let emu = Emulator::start(Options {
+        world: "fig11".into(),
+        ..Options::default()
+    });
+    let out = emu.dir().join("slam-grid");
+    let mcap = emu.dir().join("slam-grid.mcap");
+    let run = Command::new(khepera_binary())
+        .args(["slam", "--port"])
+        .arg(&emu.link)
+        .args([
+            "--world",
+            "fig11",
+            "--mapper",
+            "grid",
+            "--plan",
+            "explore:10",
+            "--particles",
+            "10",
+            "--seed",
+            "1",
+            "--ros2-namespace",
+            "k1",
+            "--record",
+        ])
+        .arg(&mcap)
+        .arg("--out")
+        .arg(&out)
+        .env("ROS_DOMAIN_ID", domain(4))
+        .output()
+        .expect("run khepera slam");
+    assert!(run.status.success(), "{run:?}");
+    let m = interop(&domain(4), &["mcap", mcap.to_str().expect("utf-8 path")]);
+    eprintln!("slam grid mcap: {m}");
+    assert_eq!(
+        m["schemas"]["/k1/map"][0], "nav_msgs/msg/OccupancyGrid",
+        "{m}"
+    );
+    let steps = m["counts"]["/k1/slam/pose"].as_u64().unwrap_or(0);
+    assert!(steps > 10, "{m}");
+    assert_eq!(m["counts"]["/k1/map"].as_u64(), Some(steps), "{m}");
+    // The last map: 10 mm cells, in `map`, cropped to what was seen, walls and free space in it.
+    let map = &m["map"];
+    assert_eq!(map["frame"], "map", "{m}");
+    assert!((f(map, "resolution") - 0.01).abs() < 1e-6, "{m}");
+    assert_eq!(f(map, "cells"), f(map, "width") * f(map, "height"), "{m}");
+    assert!(f(map, "occupied") > 5.0 && f(map, "free") > 50.0, "{m}");
+    assert!(f(map, "unknown") > 0.0, "{m}");
+}

@@ -83,6 +83,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                         mapper: MapperArg::Landmarks,
                         grid_resolution_mm: 10.0,
                         grid_likelihood_exponent: GridSettings::default().likelihood_exponent,
+                        grid_gain_spread: GridSettings::default().gain_spread,
                         sensor_model: *model,
                         table: None,
                         filter: FilterArgs {

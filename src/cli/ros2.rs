@@ -146,14 +146,14 @@ pub struct LiveSlam {
 }
 
 impl SlamRos2 {
-    /// The node and its publishers (`None` without --ros2 or --record); the world's obstacles
-    /// are published at once (latched).
-    pub fn start(&self, world: Option<&str>) -> anyhow::Result<Option<LiveSlam>> {
+    /// The node and its publishers (`None` without --ros2 or --record), with `map` when `grid`;
+    /// the world's obstacles are published at once (latched).
+    pub fn start(&self, world: Option<&str>, grid: bool) -> anyhow::Result<Option<LiveSlam>> {
         if !self.ros2 && self.record.is_none() {
             return Ok(None);
         }
         let mut node = Ros2Node::new("khepera_slam", &self.namespace, self.record.as_deref())?;
-        let publisher = SlamPublisher::create(&mut node)?;
+        let publisher = SlamPublisher::create(&mut node, grid)?;
         if let Some(w) = world {
             let world = World::load(w)?;
             publisher.publish_world(&world)?;

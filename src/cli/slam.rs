@@ -98,6 +98,10 @@ pub struct SlamSettings {
     /// overlapping, correlated cones).
     #[arg(long, default_value_t = GridSettings::default().likelihood_exponent)]
     pub grid_likelihood_exponent: f64,
+    /// The grid mapper's particles assume differential wheel-gain errors spread over ±this
+    /// (a fraction, 0.02 = 2 %), so a return to mapped ground can find the robot's.
+    #[arg(long, default_value_t = GridSettings::default().gain_spread)]
+    pub grid_gain_spread: f64,
     /// How proximity readings become range-bearing measurements.
     #[arg(long, value_enum, default_value_t = ModelArg::Weighted)]
     pub sensor_model: ModelArg,
@@ -234,9 +238,16 @@ impl SlamSettings {
                         self.grid_likelihood_exponent
                     );
                 }
+                if !(0.0..0.5).contains(&self.grid_gain_spread) {
+                    bail!(
+                        "--grid-gain-spread {} is not in 0..0.5",
+                        self.grid_gain_spread
+                    );
+                }
                 MapperConfig::Grid(GridSettings {
                     resolution_mm: self.grid_resolution_mm,
                     likelihood_exponent: self.grid_likelihood_exponent,
+                    gain_spread: self.grid_gain_spread,
                     ..GridSettings::default()
                 })
             }
@@ -389,7 +400,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let interrupt = interrupt_flag();
     #[cfg(feature = "ros2")]
-    let mut live = args.ros2.start(args.world.as_deref())?;
+    let mut live = args.ros2.start(
+        args.world.as_deref(),
+        matches!(prepared.config.mapper, MapperConfig::Grid(_)),
+    )?;
     let mut client = args.connection.connect()?;
     #[cfg(feature = "ros2")]
     let record = drive_observed(&mut client, &prepared, &interrupt, |v| {

@@ -6,19 +6,21 @@
 //! (`PoseWithCovarianceStamped`, the particles' weighted mean and spread), `slam/particles`
 //! (`PoseArray`) and `slam/landmarks` (`MarkerArray`: the best particle's landmarks, each a
 //! flat ellipse at 2σ of its covariance). `slam/obstacles` (latched) holds the `--world`'s
-//! obstacles moved into `map` through the world's start pose, for comparison.
+//! obstacles moved into `map` through the world's start pose, for comparison. With the grid
+//! mapper, `map` (`nav_msgs/OccupancyGrid`, latched) is the best particle's grid after each step.
 
 use khepera_protocol::RobotUnits;
 use nalgebra::{Matrix2, SymmetricEigen};
 
+use crate::fastslam::grid::OccupancyGrid;
 use crate::slam::controller::StepView;
 use crate::slam::mapper::Mapper;
 use crate::slam::world::World;
 
 use super::error::Result;
 use super::msg::{
-    viz, ColorRGBA, Covariance, Header, Marker, MarkerArray, Point, Pose, PoseArray,
-    PoseWithCovariance, PoseWithCovarianceStamped, TFMessage, Time, Vector3,
+    self, viz, ColorRGBA, Covariance, Header, MapMetaData, Marker, MarkerArray, Point, Pose,
+    PoseArray, PoseWithCovariance, PoseWithCovarianceStamped, TFMessage, Time, Vector3,
 };
 use super::node::{Ros2Node, TopicPublisher};
 use super::odometry::{Odometry, UNMEASURED};
@@ -38,6 +40,7 @@ pub struct SlamPublisher {
     particles: TopicPublisher<PoseArray>,
     landmarks: TopicPublisher<MarkerArray>,
     obstacles: TopicPublisher<MarkerArray>,
+    map: Option<TopicPublisher<msg::OccupancyGrid>>,
     odometry: Odometry,
     frames: Frames,
     start: std::time::Instant,
@@ -98,14 +101,20 @@ pub fn ellipse(cov: &Matrix2<f64>, k: f64) -> (f64, f64, f64) {
 }
 
 impl SlamPublisher {
-    /// Creates the topics on `node`.
-    pub fn create(node: &mut Ros2Node) -> Result<SlamPublisher> {
+    /// Creates the topics on `node` (`map` too when `grid`: the run maps an occupancy grid).
+    pub fn create(node: &mut Ros2Node, grid: bool) -> Result<SlamPublisher> {
+        let map = if grid {
+            Some(node.publisher("map", &qos::latched())?)
+        } else {
+            None
+        };
         Ok(SlamPublisher {
             tf: node.publisher("tf", &qos::tf())?,
             pose: node.publisher("slam/pose", &qos::reliable())?,
             particles: node.publisher("slam/particles", &qos::reliable())?,
             landmarks: node.publisher("slam/landmarks", &qos::reliable())?,
             obstacles: node.publisher("slam/obstacles", &qos::latched())?,
+            map,
             odometry: Odometry::new(RobotUnits::KHEPERA_II),
             frames: Frames::default(),
             start: std::time::Instant::now(),
@@ -199,7 +208,7 @@ impl SlamPublisher {
         self.obstacles.publish(MarkerArray { markers })
     }
 
-    /// One step of the run: tf, pose, particles and landmarks.
+    /// One step of the run: tf, pose, particles, and landmarks or the grid.
     pub fn publish_step(&mut self, view: &StepView<'_>) -> Result<()> {
         let stamp = Time::now();
         let row = view.row;
@@ -247,7 +256,12 @@ impl SlamPublisher {
         let mut markers = vec![delete_all(stamp, "landmarks")];
         let landmarks = match view.mapper {
             Mapper::Landmarks(slam) => slam.best_map(),
-            Mapper::Grid(_) => Vec::new(),
+            Mapper::Grid(slam) => {
+                if let Some(map) = &self.map {
+                    map.publish(occupancy_grid(&slam.best_particle().map, stamp))?;
+                }
+                Vec::new()
+            }
         };
         for (id, l) in landmarks {
             let (a, b, angle) = ellipse(&l.cov, 2.0);
@@ -270,6 +284,49 @@ impl SlamPublisher {
             ));
         }
         self.landmarks.publish(MarkerArray { markers })
+    }
+}
+
+/// The grid as `nav_msgs/OccupancyGrid` in `map`: cropped to the observed cells, row-major from
+/// the lower-left cell, each observed cell its occupancy probability in percent, unknown −1.
+pub fn occupancy_grid(grid: &OccupancyGrid, stamp: Time) -> msg::OccupancyGrid {
+    let g = grid.geometry();
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    for iy in 0..g.height {
+        for ix in 0..g.width {
+            if grid.log_odds(ix, iy) != 0.0 {
+                (x0, y0, x1, y1) = (x0.min(ix), y0.min(iy), x1.max(ix), y1.max(iy));
+            }
+        }
+    }
+    if x0 == usize::MAX {
+        (x0, y0, x1, y1) = (0, 0, 0, 0);
+    }
+    let mut data = Vec::with_capacity((x1 - x0 + 1) * (y1 - y0 + 1));
+    for iy in y0..=y1 {
+        for ix in x0..=x1 {
+            data.push(if grid.log_odds(ix, iy) == 0.0 {
+                -1
+            } else {
+                (grid.probability(ix, iy) * 100.0).round() as i8
+            });
+        }
+    }
+    let metres = |mm: f64| mm / 1000.0;
+    msg::OccupancyGrid {
+        header: Header::new(stamp, MAP_FRAME),
+        info: MapMetaData {
+            map_load_time: stamp,
+            resolution: metres(g.resolution) as f32,
+            width: (x1 - x0 + 1) as u32,
+            height: (y1 - y0 + 1) as u32,
+            origin: Pose::planar(
+                metres(g.origin_x + x0 as f64 * g.resolution),
+                metres(g.origin_y + y0 as f64 * g.resolution),
+                0.0,
+            ),
+        },
+        data,
     }
 }
 

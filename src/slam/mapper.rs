@@ -24,6 +24,9 @@ pub struct GridSettings {
     /// Extra N readings taken at rest after each move (averaged with the one that saw the move
     /// end), so the map is built from where the robot stopped, not from along the move.
     pub rest_samples: usize,
+    /// The particles' assumed differential wheel-gain errors are spread over ±this
+    /// ([`GridConfig::gain_spread`]).
+    pub gain_spread: f64,
 }
 
 impl Default for GridSettings {
@@ -33,6 +36,7 @@ impl Default for GridSettings {
             extent_mm: 2000.0,
             likelihood_exponent: 0.2,
             rest_samples: 2,
+            gain_spread: 0.03,
         }
     }
 }
@@ -93,6 +97,7 @@ pub fn grid_filter(
         resample,
         geometry: GridGeometry::centred(0.0, 0.0, settings.extent_mm, settings.resolution_mm),
         likelihood_exponent: settings.likelihood_exponent,
+        gain_spread: settings.gain_spread,
     };
     GridSlam::new(motion, IrBeams::default(), config, Pose::new(0.0, 0.0, 0.0))
         .map_err(|e| e.to_string())

@@ -190,6 +190,7 @@ def read_mcap(path):
     counts = {}
     schemas = {}
     first = {}
+    last_map = None
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         profile = reader.get_header().profile
@@ -198,6 +199,8 @@ def read_mcap(path):
             schemas[channel.topic] = [schema.name, schema.encoding, channel.message_encoding]
             if channel.topic not in first:
                 first[channel.topic] = decoded
+            if channel.topic.endswith("/map"):
+                last_map = decoded
     odom = next((v for k, v in first.items() if k.endswith("/odom")), None)
     scan = next((v for k, v in first.items() if k.endswith("/scan")), None)
     print(json.dumps({
@@ -207,6 +210,16 @@ def read_mcap(path):
         "odom_child": odom.child_frame_id if odom else None,
         "odom_cov_len": len(odom.pose.covariance) if odom else None,
         "scan_bins": len(scan.ranges) if scan else None,
+        "map": {
+            "frame": last_map.header.frame_id,
+            "resolution": last_map.info.resolution,
+            "width": last_map.info.width,
+            "height": last_map.info.height,
+            "cells": len(last_map.data),
+            "occupied": sum(1 for v in last_map.data if v > 65),
+            "free": sum(1 for v in last_map.data if 0 <= v < 20),
+            "unknown": sum(1 for v in last_map.data if v == -1),
+        } if last_map else None,
     }))
 
 

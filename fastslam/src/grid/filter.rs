@@ -5,7 +5,7 @@ use rand::Rng;
 
 use super::super::{
     circular_mean, effective_sample_size, log_sum_exp, pose_error, systematic, FastSlamError,
-    MotionModel, Pose, ResampleMode, StepInfo,
+    MotionModel, Pose, ResampleMode, StepInfo, WheelTravel,
 };
 use super::occupancy::{tile_bytes, GridGeometry, OccupancyGrid};
 use super::sensor::GridSensor;
@@ -17,6 +17,9 @@ pub struct GridParticle {
     pub pose: Pose,
     /// Normalised log weight.
     pub log_weight: f64,
+    /// The odometry's systematic error this particle assumes ([`GainError`]): its controls are
+    /// corrected by it before the motion model's draw.
+    pub gain_error: f64,
     /// This particle's map (its tiles shared with the particles it was copied from).
     pub map: OccupancyGrid,
 }
@@ -33,6 +36,29 @@ pub struct GridConfig {
     /// Exponent applied to the sensor's likelihood (1 = as the model says; below 1 softens
     /// overconfident models whose readings are not independent, e.g. overlapping beams).
     pub likelihood_exponent: f64,
+    /// The particles' assumed systematic odometry errors ([`GridParticle::gain_error`]) are
+    /// spread evenly over ±this (0: every particle trusts the odometry's calibration). A
+    /// constant error (one wheel a little larger than the other) bends every path the same way,
+    /// which a particle's own map cannot reveal; on a return to mapped ground the particles
+    /// whose correction matches the robot's explain the map, and the filter keeps them.
+    pub gain_spread: f64,
+}
+
+/// A control whose systematic error a particle can carry ([`GridConfig::gain_spread`]).
+pub trait GainError {
+    /// The control as a robot with relative error `e` would have moved.
+    fn with_gain_error(&self, e: f64) -> Self;
+}
+
+impl GainError for WheelTravel {
+    /// The left wheel `1 + e` times, the right `1 − e` times the travel counted (the emulator's
+    /// and a worn robot's differential error; a common scale error is along-track only).
+    fn with_gain_error(&self, e: f64) -> WheelTravel {
+        WheelTravel {
+            left: self.left * (1.0 + e),
+            right: self.right * (1.0 - e),
+        }
+    }
 }
 
 impl GridConfig {
@@ -47,6 +73,12 @@ impl GridConfig {
                     "effective-sample-size fraction {f} is not in 0..=1"
                 ));
             }
+        }
+        if !(0.0..0.5).contains(&self.gain_spread) {
+            return bad(format!(
+                "gain error spread {} is not in 0..0.5",
+                self.gain_spread
+            ));
         }
         if !(self.likelihood_exponent > 0.0 && self.likelihood_exponent <= 1.0) {
             return bad(format!(
@@ -69,7 +101,10 @@ pub struct GridSlam<M: MotionModel, S: GridSensor> {
     particles: Vec<GridParticle>,
 }
 
-impl<M: MotionModel, S: GridSensor> GridSlam<M, S> {
+impl<M: MotionModel, S: GridSensor> GridSlam<M, S>
+where
+    M::Control: GainError,
+{
     /// A filter with every particle at `start` on an empty map.
     pub fn new(
         motion: M,
@@ -78,12 +113,14 @@ impl<M: MotionModel, S: GridSensor> GridSlam<M, S> {
         start: Pose,
     ) -> Result<Self, FastSlamError> {
         config.validate()?;
-        let lw = -(config.particles as f64).ln();
+        let n = config.particles;
+        let lw = -(n as f64).ln();
         let map = OccupancyGrid::new(config.geometry);
-        let particles = (0..config.particles)
-            .map(|_| GridParticle {
+        let particles = (0..n)
+            .map(|i| GridParticle {
                 pose: start,
                 log_weight: lw,
+                gain_error: config.gain_spread * (2.0 * (i as f64 + 0.5) / n as f64 - 1.0),
                 map: map.clone(),
             })
             .collect();
@@ -115,11 +152,21 @@ impl<M: MotionModel, S: GridSensor> GridSlam<M, S> {
         self.particles.iter().map(|p| p.log_weight.exp()).collect()
     }
 
-    /// Moves every particle by a draw from the motion model.
+    /// Moves every particle by a draw from the motion model, its control corrected by the
+    /// particle's [`GridParticle::gain_error`].
     pub fn predict<R: Rng + ?Sized>(&mut self, u: &M::Control, rng: &mut R) {
         for p in &mut self.particles {
-            p.pose = self.motion.sample(&p.pose, u, rng);
+            let u = u.with_gain_error(p.gain_error);
+            p.pose = self.motion.sample(&p.pose, &u, rng);
         }
+    }
+
+    /// The weighted mean of the particles' [`GridParticle::gain_error`].
+    pub fn mean_gain_error(&self) -> f64 {
+        self.particles
+            .iter()
+            .map(|p| p.log_weight.exp() * p.gain_error)
+            .sum()
     }
 
     /// One step: predict with `u`; with a reading, weigh every particle by the reading's
@@ -289,6 +336,7 @@ mod tests {
             resample: ResampleMode::EffectiveBelow(0.5),
             geometry: GridGeometry::centred(200.0, 150.0, 250.0, 5.0),
             likelihood_exponent: 0.5,
+            gain_spread: 0.0,
         };
         let start = Pose::new(120.0, 100.0, 0.0);
         let mut slam = GridSlam::new(motion, sensor, config, start).unwrap();
@@ -328,15 +376,30 @@ mod tests {
         let odo = (odometry.x - truth.x).hypot(odometry.y - truth.y);
         assert!(err < 0.5 * odo, "SLAM {err:.1} mm, odometry {odo:.1} mm");
         assert!(slam.map_bytes() > 0);
-        assert!(GridSlam::new(
-            motion,
-            sensor,
+        for bad in [
             GridConfig {
                 particles: 0,
                 ..config
             },
-            start
+            GridConfig {
+                gain_spread: 0.6,
+                ..config
+            },
+        ] {
+            assert!(GridSlam::new(motion, sensor, bad, start).is_err());
+        }
+        let spread = GridSlam::new(
+            motion,
+            sensor,
+            GridConfig {
+                gain_spread: 0.02,
+                ..config
+            },
+            start,
         )
-        .is_err());
+        .unwrap();
+        let errors: Vec<f64> = spread.particles().iter().map(|p| p.gain_error).collect();
+        assert!((errors[0] + 0.02 * 59.0 / 60.0).abs() < 1e-12, "{errors:?}");
+        assert!(spread.mean_gain_error().abs() < 1e-12);
     }
 }

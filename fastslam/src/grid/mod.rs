@@ -22,6 +22,7 @@
 //!     resample: ResampleMode::EffectiveBelow(0.5),
 //!     geometry: GridGeometry::centred(0.0, 0.0, 500.0, 10.0),
 //!     likelihood_exponent: 1.0,
+//!     gain_spread: 0.0,
 //! };
 //! let mut slam = GridSlam::new(motion, sensor, config, Pose::new(0.0, 0.0, 0.0)).unwrap();
 //! let mut rng = StdRng::seed_from_u64(7);
@@ -38,6 +39,6 @@ mod filter;
 mod occupancy;
 mod sensor;
 
-pub use filter::{GridConfig, GridParticle, GridSlam};
+pub use filter::{GainError, GridConfig, GridParticle, GridSlam};
 pub use occupancy::{tile_bytes, Cast, GridGeometry, LogOdds, OccupancyGrid, MAX_CELLS, TILE};
 pub use sensor::{to_world, update_ray, Beam, GridSensor, Rangefinder};
