@@ -33,6 +33,11 @@ fn grid_slam_explores_the_walls_arena_and_saves_a_map_server_map() {
             "grid",
             "--plan",
             "explore:30",
+            // Particles that all trust the odometry's calibration: the calibrating ones (the
+            // default, ±3 %) pay off on a return to mapped ground, which 30 s of exploring does
+            // not reach (measured with these seeds: 227.7 mm against dead reckoning's 112.6).
+            "--grid-gain-spread",
+            "0",
         ])
         .args([
             "--particles",
