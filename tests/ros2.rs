@@ -417,11 +417,11 @@ fn slam_ros2_with_the_grid_mapper_records_the_map_as_an_occupancy_grid() {
         .arg(&mcap)
         .arg("--out")
         .arg(&out)
-        .env("ROS_DOMAIN_ID", domain(4))
+        .env("ROS_DOMAIN_ID", domain(5))
         .output()
         .expect("run khepera slam");
     assert!(run.status.success(), "{run:?}");
-    let m = interop(&domain(4), &["mcap", mcap.to_str().expect("utf-8 path")]);
+    let m = interop(&domain(5), &["mcap", mcap.to_str().expect("utf-8 path")]);
     eprintln!("slam grid mcap: {m}");
     assert_eq!(
         m["schemas"]["/k1/map"][0], "nav_msgs/msg/OccupancyGrid",
