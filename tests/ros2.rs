@@ -104,11 +104,23 @@ fn emulator() -> Emulator {
 
 /// `khepera ros2 --port LINK --baud 115200 --namespace NS EXTRA` in `domain`, stderr to a file.
 fn node(emu: &Emulator, domain: &str, ns: &str, extra: &[&str]) -> Child {
-    let stderr = std::fs::File::create(emu.dir().join("ros2.stderr")).expect("stderr file");
+    node_on(emu, &emu.link, "ros2.stderr", domain, ns, extra)
+}
+
+/// [`node`] on `port` (one of the emulator's robots), stderr to `stderr` in its directory.
+fn node_on(
+    emu: &Emulator,
+    port: &Path,
+    stderr: &str,
+    domain: &str,
+    ns: &str,
+    extra: &[&str],
+) -> Child {
+    let stderr = std::fs::File::create(emu.dir().join(stderr)).expect("stderr file");
     Command::new(khepera_binary())
         .arg("ros2")
         .arg("--port")
-        .arg(&emu.link)
+        .arg(port)
         .args(["--baud", "115200", "--namespace", ns])
         .args(extra)
         .env("ROS_DOMAIN_ID", domain)
@@ -250,16 +262,50 @@ fn sigterm_stops_the_wheels_even_without_the_watchdog() {
     assert_eq!(text.trim(), "e,0,0", "{out:?}");
 }
 
+/// An ARENA world 600 × 400 mm with three start cells 150 mm apart on row 300, facing +y
+/// (300 mm free ahead of each robot).
+fn fleet_world(dir: &Path) -> PathBuf {
+    let mut rows = vec![vec!["0"; 600]; 400];
+    for col in [150, 300, 450] {
+        rows[299][col - 1] = "-90";
+    }
+    let text: Vec<String> = rows.iter().map(|r| r.join(" ")).collect();
+    let path = dir.join("fleet.txt");
+    std::fs::write(&path, text.join("\n")).expect("writing the fleet world");
+    path
+}
+
 #[test]
-fn a_fleet_of_three_each_cmd_vel_moves_only_its_own_robot() {
+fn a_fleet_of_three_in_one_world_each_cmd_vel_moves_only_its_own_robot() {
     let _one = serial();
     let d = domain(2);
     let names = ["k1", "k2", "k3"];
-    let emus: Vec<Emulator> = names.iter().map(|_| emulator()).collect();
-    let nodes: Vec<Child> = emus
+    let worlds = tempfile::tempdir().expect("tempdir");
+    // One emulator, one world, three robots (one per start cell), one pty and node each.
+    let emu = Emulator::start(Options {
+        world: fleet_world(worlds.path()).to_string_lossy().into_owned(),
+        clock: "wall",
+        no_pacing: false,
+        extra: ["--baud", "115200", "--robots", "3"]
+            .map(String::from)
+            .to_vec(),
+        ..Options::default()
+    });
+    let nodes: Vec<Child> = names
         .iter()
-        .zip(names)
-        .map(|(e, ns)| node(e, &d, ns, &[]))
+        .enumerate()
+        .map(|(k, ns)| {
+            let mut port = emu.link.clone().into_os_string();
+            port.push(format!("-{}", k + 1));
+            node_on(
+                &emu,
+                Path::new(&port),
+                &format!("ros2-{ns}.stderr"),
+                &d,
+                ns,
+                &[],
+            )
+        })
         .collect();
     let mut args = vec!["fleet"];
     args.extend(names);
