@@ -334,34 +334,34 @@ fn a_fleet_of_three_in_one_world_each_cmd_vel_moves_only_its_own_robot() {
     }
 }
 
-#[test]
-fn slam_ros2_records_pose_particles_landmarks_and_the_world_as_a_decodable_bag() {
+/// `khepera slam --ros2-namespace k1 --record` on a fresh fig11 emulator with `extra` flags, in
+/// domain `k`; the recording as `interop.py mcap` reads it.
+fn recorded_slam_run(name: &str, k: u32, extra: &[&str]) -> Value {
     let emu = Emulator::start(Options {
         world: "fig11".into(),
         ..Options::default()
     });
-    let out = emu.dir().join("slam");
-    let mcap = emu.dir().join("slam.mcap");
+    let out = emu.dir().join(name);
+    let mcap = emu.dir().join(format!("{name}.mcap"));
     let run = Command::new(khepera_binary())
         .args(["slam", "--port"])
         .arg(&emu.link)
-        .args([
-            "--world",
-            "fig11",
-            "--seed",
-            "1",
-            "--ros2-namespace",
-            "k1",
-            "--record",
-        ])
+        .args(["--world", "fig11"])
+        .args(extra)
+        .args(["--seed", "1", "--ros2-namespace", "k1", "--record"])
         .arg(&mcap)
         .arg("--out")
         .arg(&out)
-        .env("ROS_DOMAIN_ID", domain(3))
+        .env("ROS_DOMAIN_ID", domain(k))
         .output()
         .expect("run khepera slam");
     assert!(run.status.success(), "{run:?}");
-    let m = interop(&domain(3), &["mcap", mcap.to_str().expect("utf-8 path")]);
+    interop(&domain(k), &["mcap", mcap.to_str().expect("utf-8 path")])
+}
+
+#[test]
+fn slam_ros2_records_pose_particles_landmarks_and_the_world_as_a_decodable_bag() {
+    let m = recorded_slam_run("slam", 3, &[]);
     eprintln!("slam mcap: {m}");
     let schemas = [
         ("/k1/tf", "tf2_msgs/msg/TFMessage"),
@@ -436,38 +436,18 @@ fn over_tcp_and_replayed_from_its_session_log_the_node_publishes_the_same_odomet
 
 #[test]
 fn slam_ros2_with_the_grid_mapper_records_the_map_as_an_occupancy_grid() {
-    let emu = Emulator::start(Options {
-        world: "fig11".into(),
-        ..Options::default()
-    });
-    let out = emu.dir().join("slam-grid");
-    let mcap = emu.dir().join("slam-grid.mcap");
-    let run = Command::new(khepera_binary())
-        .args(["slam", "--port"])
-        .arg(&emu.link)
-        .args([
-            "--world",
-            "fig11",
+    let m = recorded_slam_run(
+        "slam-grid",
+        5,
+        &[
             "--mapper",
             "grid",
             "--plan",
             "explore:10",
             "--particles",
             "10",
-            "--seed",
-            "1",
-            "--ros2-namespace",
-            "k1",
-            "--record",
-        ])
-        .arg(&mcap)
-        .arg("--out")
-        .arg(&out)
-        .env("ROS_DOMAIN_ID", domain(5))
-        .output()
-        .expect("run khepera slam");
-    assert!(run.status.success(), "{run:?}");
-    let m = interop(&domain(5), &["mcap", mcap.to_str().expect("utf-8 path")]);
+        ],
+    );
     eprintln!("slam grid mcap: {m}");
     assert_eq!(
         m["schemas"]["/k1/map"][0], "nav_msgs/msg/OccupancyGrid",
