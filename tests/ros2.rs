@@ -465,3 +465,16 @@ fn slam_ros2_with_the_grid_mapper_records_the_map_as_an_occupancy_grid() {
     assert!(f(map, "free") > 50.0, "{m}");
     assert!(f(map, "unknown") > 0.0, "{m}");
 }
+
+#[test]
+fn a_malformed_namespace_is_refused_before_the_port_is_opened() {
+    let out = Command::new(khepera_binary())
+        .args(["ros2", "--port", "/nonexistent/robot", "--namespace", "9k"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("run khepera ros2");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("bad ROS 2 name \"9k\""), "{stderr}");
+    assert!(!stderr.contains("/nonexistent/robot"), "{stderr}");
+}

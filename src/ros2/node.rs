@@ -239,3 +239,31 @@ impl<M: RosMessage> TopicPublisher<M> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn namespaces_normalise_to_one_leading_slash() {
+        for (given, expected) in [("", "/"), ("/", "/"), ("k1", "/k1"), ("/k1/", "/k1")] {
+            assert_eq!(normalise_namespace(given).unwrap(), expected, "{given:?}");
+        }
+        assert_eq!(normalise_namespace("fleet/_k2").unwrap(), "/fleet/_k2");
+    }
+
+    #[test]
+    fn malformed_namespaces_say_what_is_wrong() {
+        for (given, problem) in [
+            ("9k", "starts with a letter"),
+            ("a//b", "empty path segment"),
+            ("k-1", "only letters"),
+            ("k__1", "only letters"),
+            ("k 1", "only letters"),
+        ] {
+            let message = normalise_namespace(given).unwrap_err().to_string();
+            assert!(message.contains(given), "{given:?}: {message}");
+            assert!(message.contains(problem), "{given:?}: {message}");
+        }
+    }
+}
