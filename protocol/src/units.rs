@@ -80,6 +80,34 @@ impl Default for RobotUnits {
     }
 }
 
+/// Number of IR sensors (proximity and ambient), in the `N`/`O` reply order.
+pub const IR_SENSORS: usize = 8;
+
+/// Where each IR sensor sits on the body circle, degrees counter-clockwise from forward, in the
+/// `N`/`O` order (KiKS `KIKS_PROXIMITY_POSITIONS`, spec 4.2 and 6.4).
+pub const IR_PLACEMENT_DEG: [f64; IR_SENSORS] =
+    [68.0, 43.0, 13.0, -13.0, -43.0, -68.0, -158.0, 158.0];
+
+/// Where each IR sensor points, degrees counter-clockwise from forward (KiKS
+/// `KIKS_PROXIMITY_DIRECTIONS`, spec 4.2).
+pub const IR_DIRECTION_DEG: [f64; IR_SENSORS] =
+    [90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 180.0, 180.0];
+
+/// How far outside the body's circle the IR sensors sit, mm (KiKS).
+pub const IR_OUTSIDE_BODY_MM: f64 = 1.0;
+
+/// IR sensor `i`'s mount on a round body of `body_diameter_mm`, in the robot frame (x forward,
+/// y left): `(x mm, y mm, pointing direction rad)`.
+pub fn ir_mount(i: usize, body_diameter_mm: f64) -> (f64, f64, f64) {
+    let radius = body_diameter_mm / 2.0 + IR_OUTSIDE_BODY_MM;
+    let placement = IR_PLACEMENT_DEG[i].to_radians();
+    (
+        radius * placement.cos(),
+        radius * placement.sin(),
+        IR_DIRECTION_DEG[i].to_radians(),
+    )
+}
+
 /// What an `N` proximity reading means physically: the white-paper response, (distance mm,
 /// reading), the RoadNarrows table taken from the manual's figures (spec 4.3), saturating at 1023
 /// below 8 mm. Its far end (80 at 100 mm) is the residual of a lit room. The emulator simulates
@@ -98,6 +126,41 @@ pub const PROXIMITY_RESPONSE: [(f64, f64); 12] = [
     (90.0, 90.0),
     (100.0, 80.0),
 ];
+
+/// [`PROXIMITY_RESPONSE`] from its saturation point (8 mm, 1023) on.
+const RESPONSE_FROM_SATURATION: &[(f64, f64)] = PROXIMITY_RESPONSE.split_at(1).1;
+
+/// The white-paper response at `mm` from the sensor as a share of its span: 1 at saturation
+/// (8 mm or closer), 0 at the residual's distance (100 mm) or farther, linear between the
+/// table's points.
+pub fn proximity_signal_at(mm: f64) -> f64 {
+    let table = RESPONSE_FROM_SATURATION;
+    let (top, floor) = (table[0].1, table[table.len() - 1].1);
+    let reading = if mm <= table[0].0 {
+        top
+    } else {
+        table.windows(2).find(|w| mm <= w[1].0).map_or(floor, |w| {
+            let ((d0, v0), (d1, v1)) = (w[0], w[1]);
+            v0 + (v1 - v0) * (mm - d0) / (d1 - d0)
+        })
+    };
+    ((reading - floor) / (top - floor)).clamp(0.0, 1.0)
+}
+
+/// The distance, mm, at which [`proximity_signal_at`] gives `signal` (clamped to 0..1): 8 mm at
+/// 1, 100 mm at 0.
+pub fn proximity_distance_for(signal: f64) -> f64 {
+    let table = RESPONSE_FROM_SATURATION;
+    let (top, floor) = (table[0].1, table[table.len() - 1].1);
+    let reading = floor + signal.clamp(0.0, 1.0) * (top - floor);
+    table
+        .windows(2)
+        .find(|w| reading >= w[1].1)
+        .map_or(table[table.len() - 1].0, |w| {
+            let ((d0, v0), (d1, v1)) = (w[0], w[1]);
+            d0 + (d1 - d0) * (v0 - reading) / (v0 - v1)
+        })
+}
 
 #[cfg(test)]
 mod tests {
@@ -118,5 +181,33 @@ mod tests {
         assert!(close(u.acceleration_to_mm_s2(1.0), 3.125));
         assert!(close(u.mm_s2_to_acceleration(200.0), 64.0));
         assert!((u.spin_travel_mm(std::f64::consts::FRAC_PI_2) - 41.626).abs() < 1e-3);
+    }
+
+    #[test]
+    fn the_response_and_its_inverse_agree_with_the_table() {
+        assert!(close(proximity_signal_at(0.0), 1.0));
+        assert!(close(proximity_signal_at(100.0), 0.0));
+        assert!(close(proximity_signal_at(250.0), 0.0));
+        assert!(close(
+            proximity_signal_at(20.0),
+            (450.0 - 80.0) / (1023.0 - 80.0)
+        ));
+        assert!(close(proximity_distance_for(1.5), 8.0));
+        assert!(close(proximity_distance_for(-1.0), 100.0));
+        for mm in (8..=100).map(f64::from) {
+            let back = proximity_distance_for(proximity_signal_at(mm));
+            assert!((back - mm).abs() < 1e-9, "{mm} mm came back as {back}");
+        }
+    }
+
+    #[test]
+    fn ir_mounts_sit_one_mm_outside_the_body() {
+        for i in 0..IR_SENSORS {
+            let (x, y, direction) = ir_mount(i, 70.0);
+            assert!(close(x.hypot(y), 36.0), "sensor {i}");
+            assert!(close(direction, IR_DIRECTION_DEG[i].to_radians()));
+        }
+        let (x, y, _) = ir_mount(2, 70.0);
+        assert!(x > 0.0 && y > 0.0, "sensor 2 is front left");
     }
 }

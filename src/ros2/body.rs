@@ -6,20 +6,15 @@
 //! −45, −90, 180, 180°. The range model inverts the white-paper response curve (spec 4.3, the
 //! one the emulator simulates), rescaled to the robot's residual reading.
 
-use khepera_protocol::units::PROXIMITY_RESPONSE;
+use khepera_protocol::units::{ir_mount, proximity_distance_for, IR_OUTSIDE_BODY_MM, IR_SENSORS};
 use khepera_protocol::RobotUnits;
 
 /// Number of IR sensors.
-pub const SENSORS: usize = 8;
+pub const SENSORS: usize = IR_SENSORS;
 
 /// Radius of the circle the sensors sit on, m.
-pub const SENSOR_RADIUS_M: f64 = 0.036;
-
-/// Placement angle of each sensor on the body circle, degrees counter-clockwise from forward.
-pub const PLACEMENT_DEG: [f64; SENSORS] = [68.0, 43.0, 13.0, -13.0, -43.0, -68.0, -158.0, 158.0];
-
-/// Pointing direction of each sensor, degrees counter-clockwise from forward.
-pub const DIRECTION_DEG: [f64; SENSORS] = [90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 180.0, 180.0];
+pub const SENSOR_RADIUS_M: f64 =
+    (RobotUnits::KHEPERA_II.body_diameter_mm / 2.0 + IR_OUTSIDE_BODY_MM) / 1000.0;
 
 /// Encoder pulses per wheel revolution (24 per motor turn × 25:1 gearbox, spec 3).
 pub const PULSES_PER_REVOLUTION: f64 = 600.0;
@@ -29,22 +24,14 @@ pub const WHEEL_JOINTS: [&str; 2] = ["left_wheel_joint", "right_wheel_joint"];
 
 /// Where sensor `i` sits in `base_link`: `(x, y, yaw)`, m and rad.
 pub fn sensor_pose(i: usize) -> (f64, f64, f64) {
-    let p = PLACEMENT_DEG[i % SENSORS].to_radians();
-    (
-        SENSOR_RADIUS_M * p.cos(),
-        SENSOR_RADIUS_M * p.sin(),
-        DIRECTION_DEG[i % SENSORS].to_radians(),
-    )
+    let (x, y, yaw) = ir_mount(i % SENSORS, RobotUnits::KHEPERA_II.body_diameter_mm);
+    (x / 1000.0, y / 1000.0, yaw)
 }
 
 /// Wheel angle, rad, from encoder pulses.
 pub fn wheel_angle(pulses: f64) -> f64 {
     pulses * std::f64::consts::TAU / PULSES_PER_REVOLUTION
 }
-
-/// The white-paper response (distance from the sensor mm, reading) of spec 4.3, from its
-/// saturation point (8 mm, 1023) on.
-const RESPONSE: &[(f64, f64)] = PROXIMITY_RESPONSE.split_at(1).1;
 
 /// Proximity reading → range along the sensor's axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,7 +54,7 @@ impl Default for RangeModel {
 impl RangeModel {
     /// The shortest range the model gives (saturation), m.
     pub fn min_range(&self) -> f64 {
-        RESPONSE[0].0 / 1000.0
+        proximity_distance_for(1.0) / 1000.0
     }
 
     /// The range at the threshold: the farthest the model reports, m.
@@ -78,16 +65,7 @@ impl RangeModel {
     /// Distance, mm, at which the white-paper curve, rescaled from its residual of 80 to
     /// `residual`, gives `reading`.
     fn distance_mm(&self, reading: f64) -> f64 {
-        let span = 1023.0 - self.residual;
-        let signal = ((reading - self.residual) / span).clamp(0.0, 1.0);
-        let curve = 80.0 + signal * (1023.0 - 80.0);
-        for w in RESPONSE.windows(2) {
-            let ((d0, v0), (d1, v1)) = (w[0], w[1]);
-            if curve >= v1 {
-                return d0 + (d1 - d0) * (v0 - curve) / (v0 - v1);
-            }
-        }
-        RESPONSE[RESPONSE.len() - 1].0
+        proximity_distance_for((reading - self.residual) / (1023.0 - self.residual))
     }
 
     /// The range of one reading, m, or `None` when nothing is seen (at or below the threshold).

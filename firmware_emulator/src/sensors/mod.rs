@@ -20,16 +20,11 @@ pub use ambient::AmbientParams;
 pub use proximity::ProximityParams;
 pub use response::{ambient_curve, proximity_curve};
 
+use khepera_protocol::units::ir_mount;
 use rand::rngs::StdRng;
 
 use crate::pose::Pose;
 use crate::world::{Light, Surroundings, World};
-
-/// Where each sensor sits on the body circle, degrees counter-clockwise from forward (KiKS
-/// `KIKS_PROXIMITY_POSITIONS`, spec 4.2 and 6.4).
-pub const PLACEMENT_DEG: [f64; 8] = [68.0, 43.0, 13.0, -13.0, -43.0, -68.0, -158.0, 158.0];
-/// Where each sensor points, degrees (KiKS `KIKS_PROXIMITY_DIRECTIONS`).
-pub const DIRECTION_DEG: [f64; 8] = [90.0, 45.0, 10.0, -10.0, -45.0, -90.0, -180.0, 180.0];
 
 /// One sensor's mounting in the robot frame (x forward, y left), mm and radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,16 +55,11 @@ impl Default for Sensors {
 }
 
 impl Sensors {
-    /// Sensors on the circle of a body of `diameter` mm (at radius + 1 mm, as KiKS).
+    /// Sensors on the circle of a body of `diameter` mm (1 mm outside it, as KiKS; spec 4.2).
     pub fn for_body(diameter: f64) -> Sensors {
-        let r = diameter / 2.0 + 1.0;
         let mounts = std::array::from_fn(|i| {
-            let a = PLACEMENT_DEG[i].to_radians();
-            Mount {
-                x: r * a.cos(),
-                y: r * a.sin(),
-                direction: DIRECTION_DEG[i].to_radians(),
-            }
+            let (x, y, direction) = ir_mount(i, diameter);
+            Mount { x, y, direction }
         });
         Sensors {
             mounts,

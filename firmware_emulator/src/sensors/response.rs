@@ -1,8 +1,8 @@
 //! Response curves: distance → reading, piecewise linear through documented points.
 
-// White-paper proximity response (spec 4.3), shared with the client side through the protocol
-// crate; `proximity_curve` rescales its lit-room residual (80 at 100 mm) to the model's own.
-pub use khepera_protocol::units::PROXIMITY_RESPONSE as PROXIMITY_POINTS;
+// The white-paper proximity response (spec 4.3) lives in the protocol crate, shared with the
+// client side; the model rescales its lit-room residual (80 at 100 mm) to its own.
+use khepera_protocol::units::proximity_signal_at;
 
 /// Ambient response to a lamp straight ahead, (distance mm, reading): the RoadNarrows table
 /// (spec 4.3, a 50 W lamp), extended linearly to 10 at 10 mm and to 500 (dark) at 1.5 m.
@@ -39,8 +39,7 @@ fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
 /// The signal part of the proximity response, 0..1: 1 at ≤ 8 mm (saturated), 0 at the 100 mm
 /// range and beyond. `residual + signal · (1023 − residual)` is the on-axis reading.
 pub fn proximity_curve(distance_mm: f64) -> f64 {
-    let v = interpolate(&PROXIMITY_POINTS, distance_mm);
-    ((v - 80.0) / (1023.0 - 80.0)).clamp(0.0, 1.0)
+    proximity_signal_at(distance_mm)
 }
 
 /// The ambient reading with a lamp `distance_mm` straight ahead (R0 of spec 6.6).

@@ -27,61 +27,15 @@
 
 use crate::fastslam::grid::{to_world, update_ray, GridSensor, LogOdds, OccupancyGrid};
 use crate::fastslam::Pose;
+use khepera_protocol::units::ir_mount;
 
 use crate::slam::sensor::{AveragedReading, SENSORS};
 
-/// The white-paper response, `(reading, mm)` (spec 4.3, the RoadNarrows table): a reading falls
-/// from saturation at 8 mm to the lit room's residual of 80 at 100 mm.
-pub const RESPONSE: [(f64, f64); 11] = [
-    (1023.0, 8.0),
-    (1000.0, 10.0),
-    (450.0, 20.0),
-    (275.0, 30.0),
-    (190.0, 40.0),
-    (150.0, 50.0),
-    (125.0, 60.0),
-    (110.0, 70.0),
-    (100.0, 80.0),
-    (90.0, 90.0),
-    (80.0, 100.0),
-];
-
-/// KiKS's placement angles of the sensors on the body circle, degrees (spec 4.2).
-pub const PLACEMENT_DEG: [f64; SENSORS] = [68.0, 43.0, 13.0, -13.0, -43.0, -68.0, -158.0, 158.0];
-
-/// The sensors' pointing directions, degrees (spec 4.2).
-pub const DIRECTION_DEG: [f64; SENSORS] = [90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 180.0, 180.0];
-
-/// The signal part of the response at `mm`, 0..1 (1 saturated, 0 at the range).
-pub fn signal_at(mm: f64) -> f64 {
-    let (top, floor) = (RESPONSE[0].0, RESPONSE[RESPONSE.len() - 1].0);
-    let v = if mm <= RESPONSE[0].1 {
-        top
-    } else {
-        RESPONSE
-            .windows(2)
-            .find(|w| mm <= w[1].1)
-            .map_or(floor, |w| {
-                let ((v0, d0), (v1, d1)) = (w[0], w[1]);
-                v0 + (v1 - v0) * (mm - d0) / (d1 - d0)
-            })
-    };
-    ((v - floor) / (top - floor)).clamp(0.0, 1.0)
-}
-
-/// The distance whose signal is `s` (the inverse of [`signal_at`]): 8 mm for `s ≥ 1`, the
-/// range (100 mm) for `s ≤ 0`.
-pub fn distance_for(s: f64) -> f64 {
-    let (top, floor) = (RESPONSE[0].0, RESPONSE[RESPONSE.len() - 1].0);
-    let v = floor + s.clamp(0.0, 1.0) * (top - floor);
-    RESPONSE
-        .windows(2)
-        .find(|w| v >= w[1].0)
-        .map_or(RESPONSE[RESPONSE.len() - 1].1, |w| {
-            let ((v0, d0), (v1, d1)) = (w[0], w[1]);
-            d0 + (d1 - d0) * (v0 - v) / (v0 - v1)
-        })
-}
+/// The white-paper response and its inverse (spec 4.3), shared with the emulator and the ROS 2
+/// node: the signal at a distance as a share of the curve's span, and the distance of a signal.
+pub use khepera_protocol::units::{
+    proximity_distance_for as distance_for, proximity_signal_at as signal_at,
+};
 
 /// One sensor's mounting in the robot frame: position (mm) and direction (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,14 +94,9 @@ impl IrBeams {
     /// The sensors on the circle of a body of `diameter` mm (1 mm outside it, as KiKS), with the
     /// emulator's cone (7 rays over ±60°) and residual (30).
     pub fn for_body(diameter: f64) -> IrBeams {
-        let r = diameter / 2.0 + 1.0;
         let mounts = std::array::from_fn(|i| {
-            let a = PLACEMENT_DEG[i].to_radians();
-            Mount {
-                x: r * a.cos(),
-                y: r * a.sin(),
-                direction: DIRECTION_DEG[i].to_radians(),
-            }
+            let (x, y, direction) = ir_mount(i, diameter);
+            Mount { x, y, direction }
         });
         IrBeams {
             mounts,
@@ -271,28 +220,6 @@ impl GridSensor for IrBeams {
 mod tests {
     use super::*;
     use crate::fastslam::grid::GridGeometry;
-
-    #[test]
-    fn response_and_its_inverse() {
-        // (mm, signal)
-        let cases = [
-            (5.0, 1.0),
-            (8.0, 1.0),
-            (20.0, 370.0 / 943.0),
-            (100.0, 0.0),
-            (150.0, 0.0),
-        ];
-        for (mm, s) in cases {
-            assert!((signal_at(mm) - s).abs() < 1e-9, "{mm}: {}", signal_at(mm));
-        }
-        for mm in [8.0, 12.5, 20.0, 33.0, 61.0, 99.0] {
-            let back = distance_for(signal_at(mm));
-            assert!((back - mm).abs() < 1e-9, "{mm} -> {back}");
-        }
-        assert!(
-            (distance_for(2.0) - 8.0).abs() < 1e-9 && (distance_for(-1.0) - 100.0).abs() < 1e-9
-        );
-    }
 
     #[test]
     fn a_wall_ahead_is_mapped_and_explains_the_reading() {
