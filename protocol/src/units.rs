@@ -202,10 +202,10 @@ mod tests {
 
     #[test]
     fn ir_mounts_sit_one_mm_outside_the_body() {
-        for i in 0..IR_SENSORS {
+        for (i, degrees) in IR_DIRECTION_DEG.iter().enumerate() {
             let (x, y, direction) = ir_mount(i, 70.0);
             assert!(close(x.hypot(y), 36.0), "sensor {i}");
-            assert!(close(direction, IR_DIRECTION_DEG[i].to_radians()));
+            assert!(close(direction, degrees.to_radians()));
         }
         let (x, y, _) = ir_mount(2, 70.0);
         assert!(x > 0.0 && y > 0.0, "sensor 2 is front left");
