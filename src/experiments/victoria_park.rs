@@ -6,7 +6,7 @@
 //! estimated positions at the GPS times onto the GPS fixes.
 
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
@@ -152,7 +152,7 @@ pub struct VpReport {
     pub landmarks: usize,
     /// Tentative landmarks left in the best particle's map (not counted above).
     pub tentative_landmarks: usize,
-    /// Wall time of the filter, s.
+    /// Wall time of the filter's predict and update calls alone (scoring excluded), s.
     pub wall_time_s: f64,
     /// Recording duration divided by wall time.
     pub real_time_factor: f64,
@@ -271,7 +271,9 @@ pub fn run(
     let (mut est_at_gps, mut gps_used, mut path) = (Vec::new(), Vec::new(), Vec::new());
     let (mut cov_at_gps, mut gps_times) = (Vec::new(), Vec::new());
     let (mut observations, mut scans) = (0usize, 0usize);
-    let start = Instant::now();
+    // Only the filter's predict and update calls are timed; the scoring's mean poses and
+    // covariances are not.
+    let mut filter_time = Duration::ZERO;
     for (t, event) in merge_by_time(controls, measurements) {
         if t > t_end {
             break;
@@ -284,19 +286,23 @@ pub fn run(
                 gps_times.push(t - t0);
             }
             Event::Control(u) => {
+                let clock = Instant::now();
                 hold.advance_to(t, |u| slam.predict(u, &mut rng));
                 hold.set(u);
+                filter_time += clock.elapsed();
             }
             Event::Measurement(VpEvent::Scan(obs)) => {
+                let clock = Instant::now();
                 hold.advance_to(t, |u| slam.predict(u, &mut rng));
+                slam.update(&obs, &mut rng);
+                filter_time += clock.elapsed();
                 observations += obs.len();
                 scans += 1;
-                slam.update(&obs, &mut rng);
                 path.push(slam.mean_pose().xy());
             }
         }
     }
-    let wall = start.elapsed().as_secs_f64();
+    let wall = filter_time.as_secs_f64();
     let est_xy: Vec<Vector2<f64>> = est_at_gps.iter().map(|p| p.xy()).collect();
     let fit: Rigid2 = fit_rigid(&est_xy, &gps_used);
     let aligned: Vec<_> = est_xy.iter().map(|p| fit.apply(p)).collect();
