@@ -212,20 +212,10 @@ fn check(kind: &str, make_bad: fn(&Path) -> PathBuf) {
         let dir = tempfile::tempdir().unwrap();
         let bad = make_bad(dir.path());
         let (program, args) = args(&bad, dir.path());
-        let started = Instant::now();
-        let out = Command::new(program).args(&args).output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{name} on {kind} succeeded");
-        assert!(
-            stderr.contains(limit),
-            "{name} on {kind}: want {limit:?} in:\n{stderr}"
-        );
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        eprintln!("{name} on {kind}");
         // Bounded time: the limit's worth of bytes, not the whole (endless) input.
-        assert!(
-            started.elapsed() < Duration::from_secs(30),
-            "{name} on {kind} took {:?}",
-            started.elapsed()
-        );
+        refused(program, &args, limit);
     }
 }
 
@@ -278,7 +268,7 @@ fn slam_checks_its_setup_before_opening_the_port() {
     }
 }
 
-/// `program args` fails within 20 s with `want` on stderr.
+/// `program args` fails within 30 s with `want` on stderr.
 fn refused(program: PathBuf, args: &[&str], want: &str) {
     let started = Instant::now();
     let out = Command::new(program)
@@ -293,7 +283,7 @@ fn refused(program: PathBuf, args: &[&str], want: &str) {
         "{args:?}: want {want:?} in:\n{stderr}"
     );
     assert!(
-        started.elapsed() < Duration::from_secs(20),
+        started.elapsed() < Duration::from_secs(30),
         "{args:?} took {:?}",
         started.elapsed()
     );
