@@ -1,10 +1,14 @@
 //! The landmark map of one particle: a persistent (copy-on-write) balanced binary tree over
-//! landmark ids, after Montemerlo et al. (2002), with `Arc`-shared nodes.
+//! landmark ids, after Montemerlo et al. (2002), with `Arc`-shared nodes and leaves that each
+//! hold a block of [`LEAF`] consecutive ids.
 //!
 //! Cloning a map is O(1) (one `Arc` increment), so resampling shares maps between the copies of
 //! a particle. Reading a landmark is O(log K); changing one copies only the O(log K) nodes on the
 //! path from the root to its leaf (`Arc::make_mut`), everything else stays shared with the other
-//! particles. Ids are never reused, so the tree's depth is `⌈log₂(ids ever issued)⌉`.
+//! particles. Ids are never reused, so the tree's depth is `⌈log₂(ids ever issued / LEAF)⌉`.
+//! Blocks of ids in a leaf make a small map (up to [`LEAF`] ids) one flat array, and a large
+//! one four levels shallower than a tree of single landmarks: fewer nodes to walk, to copy and
+//! to reference-count per update, for one copy of a leaf's block when it is shared.
 
 use std::sync::Arc;
 
@@ -12,6 +16,10 @@ use nalgebra::{Matrix2, Vector2};
 
 /// The largest landmark id a map accepts (keeps the tree at most 48 levels deep).
 pub const MAX_ID: usize = 1 << 48;
+
+/// The ids one leaf holds (a power of two up to 32: the low bits of an id pick its slot).
+pub const LEAF: usize = 1 << LEAF_BITS;
+const LEAF_BITS: u32 = 4;
 
 /// One landmark's Gaussian estimate and its existence counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,42 +68,96 @@ impl Bounds {
     }
 }
 
+/// A block of [`LEAF`] consecutive ids: the present ones' bits in `present`.
 #[derive(Debug, Clone)]
-enum Node {
-    Leaf(Landmark),
-    Inner {
-        ch: [Option<Arc<Node>>; 2],
-        bounds: Bounds,
-    },
+struct Leaf {
+    present: u32,
+    slots: [Landmark; LEAF],
+    bounds: Bounds,
 }
 
-fn node_bounds(n: &Node) -> Bounds {
-    match n {
-        Node::Leaf(l) => Bounds::of(l),
-        Node::Inner { bounds, .. } => *bounds,
+impl Leaf {
+    const EMPTY: Leaf = Leaf {
+        present: 0,
+        slots: [EMPTY; LEAF],
+        bounds: Bounds {
+            min: Vector2::new(0.0, 0.0),
+            max: Vector2::new(0.0, 0.0),
+            max_var: 0.0,
+        },
+    };
+
+    fn get(&self, slot: usize) -> Option<&Landmark> {
+        (self.present >> slot & 1 == 1).then(|| &self.slots[slot])
+    }
+
+    /// The present slots in increasing order.
+    fn slots(&self) -> impl Iterator<Item = (usize, &Landmark)> {
+        let mut bits = self.present;
+        std::iter::from_fn(move || {
+            (bits != 0).then(|| {
+                let i = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                (i, &self.slots[i])
+            })
+        })
+    }
+
+    fn update_bounds(&mut self) {
+        let mut it = self.slots().map(|(_, l)| Bounds::of(l));
+        if let Some(first) = it.next() {
+            self.bounds = it.fold(first, |b, o| b.merge(&o));
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Inner {
+    ch: [Option<Tree>; 2],
+    bounds: Bounds,
+}
+
+/// A subtree: inner nodes down to the leaf level, leaves there.
+#[derive(Debug, Clone)]
+enum Tree {
+    Inner(Arc<Inner>),
+    Leaf(Arc<Leaf>),
+}
+
+impl Tree {
+    fn bounds(&self) -> &Bounds {
+        match self {
+            Tree::Inner(n) => &n.bounds,
+            Tree::Leaf(l) => &l.bounds,
+        }
+    }
+
+    fn ptr_eq(&self, other: &Tree) -> bool {
+        match (self, other) {
+            (Tree::Inner(a), Tree::Inner(b)) => Arc::ptr_eq(a, b),
+            (Tree::Leaf(a), Tree::Leaf(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
     }
 }
 
 /// The bounds of existing children; `None` when both are empty.
-fn children_bounds(ch: &[Option<Arc<Node>>; 2]) -> Option<Bounds> {
-    match (
-        ch[0].as_deref().map(node_bounds),
-        ch[1].as_deref().map(node_bounds),
-    ) {
-        (Some(a), Some(b)) => Some(a.merge(&b)),
-        (a, b) => a.or(b),
+fn children_bounds(ch: &[Option<Tree>; 2]) -> Option<Bounds> {
+    match (&ch[0], &ch[1]) {
+        (Some(a), Some(b)) => Some(a.bounds().merge(b.bounds())),
+        (a, b) => a.as_ref().or(b.as_ref()).map(|t| *t.bounds()),
     }
 }
 
-fn inner(ch: [Option<Arc<Node>>; 2]) -> Option<Node> {
-    let bounds = children_bounds(&ch)?;
-    Some(Node::Inner { ch, bounds })
+/// The child bit of `id` below an inner node at `level` (1 = just above the leaves).
+fn child_bit(id: usize, level: u32) -> usize {
+    (id >> (LEAF_BITS + level - 1)) & 1
 }
 
 /// A persistent map from landmark id to [`Landmark`].
 #[derive(Debug, Clone, Default)]
 pub struct LandmarkMap {
-    root: Option<Arc<Node>>,
+    root: Option<Tree>,
     depth: u32,
     len: usize,
     next_id: usize,
@@ -122,13 +184,13 @@ impl LandmarkMap {
         self.next_id
     }
 
-    /// Depth of the tree (number of inner levels).
+    /// Depth of the tree (number of inner levels above the leaves).
     pub fn depth(&self) -> u32 {
         self.depth
     }
 
     fn capacity(&self) -> usize {
-        1usize.checked_shl(self.depth).unwrap_or(usize::MAX)
+        LEAF.checked_shl(self.depth).unwrap_or(usize::MAX)
     }
 
     /// The landmark with id `id`, if present. O(log K).
@@ -136,16 +198,16 @@ impl LandmarkMap {
         if id >= self.capacity() {
             return None;
         }
-        let mut node = self.root.as_deref()?;
-        for level in (0..self.depth).rev() {
+        let mut node = self.root.as_ref()?;
+        for level in (1..=self.depth).rev() {
             match node {
-                Node::Inner { ch, .. } => node = ch[(id >> level) & 1].as_deref()?,
-                Node::Leaf(_) => return None,
+                Tree::Inner(n) => node = n.ch[child_bit(id, level)].as_ref()?,
+                Tree::Leaf(_) => return None,
             }
         }
         match node {
-            Node::Leaf(l) => Some(l),
-            Node::Inner { .. } => None,
+            Tree::Leaf(l) => l.get(id & (LEAF - 1)),
+            Tree::Inner(_) => None,
         }
     }
 
@@ -153,12 +215,7 @@ impl LandmarkMap {
     pub fn insert(&mut self, landmark: Landmark) -> usize {
         let id = self.next_id;
         self.next_id += 1;
-        while id >= self.capacity() {
-            if let Some(old) = self.root.take() {
-                self.root = inner([Some(old), None]).map(Arc::new);
-            }
-            self.depth += 1;
-        }
+        self.grow_to(id);
         self.put(id, Some(landmark));
         id
     }
@@ -173,19 +230,28 @@ impl LandmarkMap {
         if id >= self.next_id {
             self.next_id = id + 1;
         }
-        while id >= self.capacity() {
-            if let Some(old) = self.root.take() {
-                self.root = inner([Some(old), None]).map(Arc::new);
-            }
-            self.depth += 1;
-        }
+        self.grow_to(id);
         self.put(id, Some(landmark));
         true
     }
 
+    /// Adds levels above the root until `id` fits.
+    fn grow_to(&mut self, id: usize) {
+        while id >= self.capacity() {
+            if let Some(old) = self.root.take() {
+                let bounds = *old.bounds();
+                self.root = Some(Tree::Inner(Arc::new(Inner {
+                    ch: [Some(old), None],
+                    bounds,
+                })));
+            }
+            self.depth += 1;
+        }
+    }
+
     /// Removes a landmark; returns whether it was present. O(log K).
     pub fn remove(&mut self, id: usize) -> bool {
-        if id >= self.capacity() || self.get(id).is_none() {
+        if self.get(id).is_none() {
             return false;
         }
         self.put(id, None);
@@ -199,49 +265,26 @@ impl LandmarkMap {
             return false;
         }
         let depth = self.depth;
-        let mut f = Some(f);
-        update_rec(&mut self.root, id, depth, &mut f)
+        match self.root.as_mut() {
+            Some(root) => update_rec(root, id, depth, f),
+            None => false,
+        }
     }
 
     /// Visits every landmark whose subtree may lie within reach of `p`: a subtree is skipped
     /// when the squared distance from `p` to its bounding box exceeds `reach2(max_var)`, where
     /// `max_var` is the largest covariance trace inside it. The caller applies its exact test to
-    /// each visited landmark. Ids are issued in creation order, so subtrees are spatially
-    /// coherent along a trajectory and a local query visits O(log K + nearby) nodes.
+    /// each visited landmark. Landmarks are visited in id order. Ids are issued in creation
+    /// order, so subtrees are spatially coherent along a trajectory and a local query visits
+    /// O(log K + nearby) nodes. Allocates nothing.
     pub fn visit_near(
         &self,
         p: &Vector2<f64>,
         reach2: impl Fn(f64) -> f64,
         mut visit: impl FnMut(usize, &Landmark),
     ) {
-        // A depth-first walk keeps at most one pending sibling per level: a fixed stack (ids
-        // below 2^48 keep the depth at most 49), so a query allocates nothing.
-        let mut stack: [Option<(&Node, u32, usize)>; 2 * 50 + 2] = [None; 2 * 50 + 2];
-        let mut top = 0;
-        if let Some(r) = self.root.as_deref() {
-            stack[0] = Some((r, self.depth, 0));
-            top = 1;
-        }
-        while top > 0 {
-            top -= 1;
-            let Some((node, level, prefix)) = stack[top].take() else {
-                break;
-            };
-            match node {
-                Node::Leaf(l) => visit(prefix, l),
-                Node::Inner { ch, bounds } => {
-                    if bounds.dist2(p) > reach2(bounds.max_var) {
-                        continue;
-                    }
-                    let l = level.saturating_sub(1);
-                    for bit in [1usize, 0] {
-                        if let Some(c) = ch[bit].as_deref() {
-                            stack[top] = Some((c, l, prefix | (bit << l)));
-                            top += 1;
-                        }
-                    }
-                }
-            }
+        if let Some(r) = &self.root {
+            visit_rec(r, self.depth, 0, p, &reach2, &mut visit);
         }
     }
 
@@ -254,15 +297,15 @@ impl LandmarkMap {
     /// All `(id, landmark)` pairs in id order.
     pub fn iter(&self) -> Iter<'_> {
         let mut stack = Vec::new();
-        if let Some(r) = self.root.as_deref() {
+        if let Some(r) = &self.root {
             stack.push((r, self.depth, 0usize));
         }
-        Iter { stack }
+        Iter { stack, leaf: None }
     }
 
     /// Number of tree nodes (inner and leaves) reachable from the root.
     pub fn node_count(&self) -> usize {
-        self.root.as_deref().map_or(0, count_nodes)
+        self.root.as_ref().map_or(0, count_nodes)
     }
 
     /// Number of nodes that `self` and `other` share physically (same allocation at the same
@@ -275,67 +318,102 @@ impl LandmarkMap {
     }
 }
 
+fn visit_rec(
+    node: &Tree,
+    level: u32,
+    prefix: usize,
+    p: &Vector2<f64>,
+    reach2: &impl Fn(f64) -> f64,
+    visit: &mut impl FnMut(usize, &Landmark),
+) {
+    let b = node.bounds();
+    if b.dist2(p) > reach2(b.max_var) {
+        return;
+    }
+    match node {
+        Tree::Leaf(l) => {
+            for (i, lm) in l.slots() {
+                visit(prefix | i, lm);
+            }
+        }
+        Tree::Inner(n) => {
+            let l = level.saturating_sub(1);
+            for (bit, c) in n.ch.iter().enumerate() {
+                if let Some(c) = c {
+                    visit_rec(c, l, prefix | (bit << (LEAF_BITS + l)), p, reach2, visit);
+                }
+            }
+        }
+    }
+}
+
 /// Returns (slot was empty and is now filled, slot was filled and is now empty).
 fn put_rec(
-    slot: &mut Option<Arc<Node>>,
+    slot: &mut Option<Tree>,
     id: usize,
     level: u32,
     value: Option<Landmark>,
 ) -> (bool, bool) {
-    if level == 0 {
-        let was = slot.is_some();
-        let now = value.is_some();
-        *slot = value.map(|l| Arc::new(Node::Leaf(l)));
-        return (!was && now, was && !now);
-    }
     if value.is_none() && slot.is_none() {
         return (false, false);
     }
-    let placeholder = || {
-        Arc::new(Node::Inner {
-            ch: [None, None],
-            bounds: Bounds::of(&EMPTY),
-        })
-    };
-    let node = Arc::make_mut(slot.get_or_insert_with(placeholder));
-    if let Node::Leaf(_) = node {
-        *node = Node::Inner {
-            ch: [None, None],
-            bounds: Bounds::of(&EMPTY),
+    if level == 0 {
+        let mut leaf = match slot.take() {
+            Some(Tree::Leaf(l)) => l,
+            _ => Arc::new(Leaf::EMPTY),
         };
+        let l = Arc::make_mut(&mut leaf);
+        let i = id & (LEAF - 1);
+        let was = l.present >> i & 1 == 1;
+        let now = value.is_some();
+        if let Some(v) = value {
+            l.slots[i] = v;
+            l.present |= 1 << i;
+        } else {
+            l.present &= !(1 << i);
+        }
+        if l.present != 0 {
+            l.update_bounds();
+            *slot = Some(Tree::Leaf(leaf));
+        }
+        return (!was && now, was && !now);
     }
-    let Node::Inner { ch, bounds } = node else {
-        return (false, false);
+    let mut node = match slot.take() {
+        Some(Tree::Inner(n)) => n,
+        _ => Arc::new(Inner {
+            ch: [None, None],
+            bounds: Leaf::EMPTY.bounds,
+        }),
     };
-    let res = put_rec(&mut ch[(id >> (level - 1)) & 1], id, level - 1, value);
-    match children_bounds(ch) {
-        Some(b) => *bounds = b,
-        None => *slot = None,
+    let n = Arc::make_mut(&mut node);
+    let res = put_rec(&mut n.ch[child_bit(id, level)], id, level - 1, value);
+    if let Some(b) = children_bounds(&n.ch) {
+        n.bounds = b;
+        *slot = Some(Tree::Inner(node));
     }
     res
 }
 
-fn update_rec(
-    slot: &mut Option<Arc<Node>>,
-    id: usize,
-    level: u32,
-    f: &mut Option<impl FnOnce(&mut Landmark)>,
-) -> bool {
-    let Some(node) = slot.as_mut() else {
-        return false;
-    };
-    match Arc::make_mut(node) {
-        Node::Leaf(l) if level == 0 => match f.take() {
-            Some(f) => {
-                f(l);
-                true
+fn update_rec(node: &mut Tree, id: usize, level: u32, f: impl FnOnce(&mut Landmark)) -> bool {
+    match node {
+        Tree::Leaf(leaf) if level == 0 => {
+            let i = id & (LEAF - 1);
+            if leaf.present >> i & 1 == 0 {
+                return false;
             }
-            None => false,
-        },
-        Node::Inner { ch, bounds } if level > 0 => {
-            let done = update_rec(&mut ch[(id >> (level - 1)) & 1], id, level - 1, f);
-            if let Some(b) = children_bounds(ch) {
-                *bounds = b;
+            let l = Arc::make_mut(leaf);
+            f(&mut l.slots[i]);
+            l.update_bounds();
+            true
+        }
+        Tree::Inner(inner) if level > 0 => {
+            let n = Arc::make_mut(inner);
+            let Some(c) = n.ch[child_bit(id, level)].as_mut() else {
+                return false;
+            };
+            let done = update_rec(c, id, level - 1, f);
+            if let Some(b) = children_bounds(&n.ch) {
+                n.bounds = b;
             }
             done
         }
@@ -350,23 +428,20 @@ const EMPTY: Landmark = Landmark {
     observed: 0,
 };
 
-fn count_nodes(n: &Node) -> usize {
+fn count_nodes(n: &Tree) -> usize {
     match n {
-        Node::Leaf(_) => 1,
-        Node::Inner { ch, .. } => 1 + ch.iter().flatten().map(|c| count_nodes(c)).sum::<usize>(),
+        Tree::Leaf(_) => 1,
+        Tree::Inner(n) => 1 + n.ch.iter().flatten().map(count_nodes).sum::<usize>(),
     }
 }
 
-fn shared_rec(a: Option<&Arc<Node>>, b: Option<&Arc<Node>>) -> usize {
+fn shared_rec(a: Option<&Tree>, b: Option<&Tree>) -> usize {
     match (a, b) {
-        (Some(a), Some(b)) if Arc::ptr_eq(a, b) => count_nodes(a),
-        (Some(a), Some(b)) => match (&**a, &**b) {
-            (Node::Inner { ch: ca, .. }, Node::Inner { ch: cb, .. }) => {
-                shared_rec(ca[0].as_ref(), cb[0].as_ref())
-                    + shared_rec(ca[1].as_ref(), cb[1].as_ref())
-            }
-            _ => 0,
-        },
+        (Some(a), Some(b)) if a.ptr_eq(b) => count_nodes(a),
+        (Some(Tree::Inner(a)), Some(Tree::Inner(b))) => {
+            shared_rec(a.ch[0].as_ref(), b.ch[0].as_ref())
+                + shared_rec(a.ch[1].as_ref(), b.ch[1].as_ref())
+        }
         _ => 0,
     }
 }
@@ -374,26 +449,36 @@ fn shared_rec(a: Option<&Arc<Node>>, b: Option<&Arc<Node>>) -> usize {
 /// Iterator over a [`LandmarkMap`] in id order.
 #[derive(Debug)]
 pub struct Iter<'a> {
-    stack: Vec<(&'a Node, u32, usize)>,
+    stack: Vec<(&'a Tree, u32, usize)>,
+    /// The leaf being walked: it, its first id and the slots still to visit.
+    leaf: Option<(&'a Leaf, usize, u32)>,
 }
 
 impl<'a> Iterator for Iter<'a> {
     type Item = (usize, &'a Landmark);
 
     fn next(&mut self) -> Option<Self::Item> {
-        while let Some((node, level, prefix)) = self.stack.pop() {
+        loop {
+            if let Some((leaf, base, bits)) = &mut self.leaf {
+                if *bits != 0 {
+                    let i = bits.trailing_zeros() as usize;
+                    *bits &= *bits - 1;
+                    return Some((*base | i, &leaf.slots[i]));
+                }
+                self.leaf = None;
+            }
+            let (node, level, prefix) = self.stack.pop()?;
             match node {
-                Node::Leaf(l) => return Some((prefix, l)),
-                Node::Inner { ch, .. } => {
+                Tree::Leaf(l) => self.leaf = Some((l, prefix, l.present)),
+                Tree::Inner(n) => {
+                    let l = level.saturating_sub(1);
                     for bit in [1usize, 0] {
-                        if let Some(c) = ch[bit].as_deref() {
-                            let l = level.saturating_sub(1);
-                            self.stack.push((c, l, prefix | (bit << l)));
+                        if let Some(c) = &n.ch[bit] {
+                            self.stack.push((c, l, prefix | (bit << (LEAF_BITS + l))));
                         }
                     }
                 }
             }
         }
-        None
     }
 }
