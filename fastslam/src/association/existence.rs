@@ -60,14 +60,27 @@ pub(crate) fn apply_misses(
     missed.clear();
     let pos = pose.xy();
     let reach2 = fov.max_range * fov.max_range;
+    // The heading's sine and cosine once per particle: a landmark clearly outside the field of
+    // view's bearing (its component along the heading below `range·cos(half_fov)` by a margin
+    // far above rounding) is rejected without its `atan2`, with the same outcome as the exact
+    // test below, which decides every other landmark.
+    let (sin_t, cos_t) = pose.theta.sin_cos();
+    let cos_half = (fov.half_fov < std::f64::consts::PI).then(|| fov.half_fov.cos());
     map.visit_near(
         &pos,
         |_| reach2,
         |id, lm| {
             let d = lm.mean - pos;
-            let (range, bearing) = (d.norm(), wrap_angle(d.y.atan2(d.x) - pose.theta));
-            if !seen.contains(&id)
-                && fov.contains(range, bearing)
+            let range = d.norm();
+            if !(fov.min_range..=fov.max_range).contains(&range) || seen.contains(&id) {
+                return;
+            }
+            let ahead = cos_t * d.x + sin_t * d.y;
+            if cos_half.is_some_and(|ch| ahead < range * (ch - 1e-9)) {
+                return;
+            }
+            let bearing = wrap_angle(d.y.atan2(d.x) - pose.theta);
+            if fov.contains(range, bearing)
                 && !occluded(range, bearing, observed, rules.occlusion_radius)
             {
                 missed.push((id, lm.observed < rules.confirm_after));
