@@ -208,9 +208,8 @@ impl<M: MotionModel> FastSlam<M> {
     pub fn predict<R: Rng + ?Sized>(&mut self, u: &M::Control, rng: &mut R) {
         match self.config.algorithm {
             Algorithm::FastSlam1 => {
-                for p in &mut self.particles {
-                    p.pose = self.motion.sample(&p.pose, u, rng);
-                }
+                let poses = self.particles.iter_mut().map(|p| &mut p.pose);
+                self.motion.sample_each(poses, u, rng);
             }
             Algorithm::FastSlam2 => {
                 let limit2 = self.config.max_pending_heading_std.powi(2);

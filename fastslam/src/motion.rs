@@ -21,6 +21,20 @@ pub trait MotionModel {
     /// A successor pose drawn from the model's noise, all randomness from `rng`.
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &Self::Control, rng: &mut R) -> Pose;
 
+    /// Replaces every pose of `poses` by a successor drawn under the same control `u`: the same
+    /// draws, in order, as [`sample`](Self::sample) pose by pose. Models override it to compute
+    /// what depends on the control alone (such as the noise's standard deviations) once.
+    fn sample_each<'a, R: Rng + ?Sized>(
+        &self,
+        poses: impl Iterator<Item = &'a mut Pose>,
+        u: &Self::Control,
+        rng: &mut R,
+    ) {
+        for p in poses {
+            *p = self.sample(p, u, rng);
+        }
+    }
+
     /// Jacobian of [`predict`](Self::predict) with respect to the pose, `∂h/∂s`.
     fn jacobian_pose(&self, pose: &Pose, u: &Self::Control) -> Matrix3<f64>;
 

@@ -87,6 +87,19 @@ impl Unicycle {
     }
 }
 
+/// `u` with Gaussian noise of stds `(sv, sw)` on its speed and turn rate (drawn in that order).
+fn draw_velocity<R: Rng + ?Sized>(
+    u: &VelocityControl,
+    (sv, sw): (f64, f64),
+    rng: &mut R,
+) -> VelocityControl {
+    VelocityControl {
+        v: u.v + sv * randn(rng),
+        omega: u.omega + sw * randn(rng),
+        dt: u.dt,
+    }
+}
+
 impl MotionModel for Unicycle {
     type Control = VelocityControl;
 
@@ -99,13 +112,19 @@ impl MotionModel for Unicycle {
     }
 
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &VelocityControl, rng: &mut R) -> Pose {
-        let (sv, sw) = self.control_std(u);
-        let noisy = VelocityControl {
-            v: u.v + sv * randn(rng),
-            omega: u.omega + sw * randn(rng),
-            dt: u.dt,
-        };
-        self.predict(pose, &noisy)
+        self.predict(pose, &draw_velocity(u, self.control_std(u), rng))
+    }
+
+    fn sample_each<'a, R: Rng + ?Sized>(
+        &self,
+        poses: impl Iterator<Item = &'a mut Pose>,
+        u: &VelocityControl,
+        rng: &mut R,
+    ) {
+        let std = self.control_std(u);
+        for p in poses {
+            *p = self.predict(p, &draw_velocity(u, std, rng));
+        }
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
@@ -206,8 +225,9 @@ impl SteerNoise {
         )
     }
 
-    fn sample<R: Rng + ?Sized>(&self, u: &SteerControl, rng: &mut R) -> SteerControl {
-        let (sv, sg) = self.control_std(u);
+    /// `u` with Gaussian noise of stds `(sv, sg)` on its speed and steering (drawn in that
+    /// order); `(sv, sg)` is [`control_std`](Self::control_std) of `u`, computed once per control.
+    fn draw<R: Rng + ?Sized>(u: &SteerControl, (sv, sg): (f64, f64), rng: &mut R) -> SteerControl {
         SteerControl {
             v: u.v + sv * randn(rng),
             steer: u.steer + sg * randn(rng),
@@ -259,7 +279,19 @@ impl MotionModel for Bicycle {
     }
 
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &SteerControl, rng: &mut R) -> Pose {
-        self.predict(pose, &self.noise.sample(u, rng))
+        self.predict(pose, &SteerNoise::draw(u, self.noise.control_std(u), rng))
+    }
+
+    fn sample_each<'a, R: Rng + ?Sized>(
+        &self,
+        poses: impl Iterator<Item = &'a mut Pose>,
+        u: &SteerControl,
+        rng: &mut R,
+    ) {
+        let std = self.noise.control_std(u);
+        for p in poses {
+            *p = self.predict(p, &SteerNoise::draw(u, std, rng));
+        }
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
@@ -349,7 +381,19 @@ impl MotionModel for Ackermann {
     }
 
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &SteerControl, rng: &mut R) -> Pose {
-        self.predict(pose, &self.noise.sample(u, rng))
+        self.predict(pose, &SteerNoise::draw(u, self.noise.control_std(u), rng))
+    }
+
+    fn sample_each<'a, R: Rng + ?Sized>(
+        &self,
+        poses: impl Iterator<Item = &'a mut Pose>,
+        u: &SteerControl,
+        rng: &mut R,
+    ) {
+        let std = self.noise.control_std(u);
+        for p in poses {
+            *p = self.predict(p, &SteerNoise::draw(u, std, rng));
+        }
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {

@@ -39,6 +39,19 @@ fn check<M: MotionModel>(name: &str, model: &M, pose: Pose, u: &M::Control) {
         (cov - q).norm() / scale < 0.08,
         "{name}: sample covariance {cov:?} vs process noise {q:?}"
     );
+    // `sample_each` (a model's batch over many poses) draws exactly what `sample` draws pose by
+    // pose from the same seed.
+    let starts: Vec<Pose> = (0..50)
+        .map(|i| pose + Vector3::new(0.1 * i as f64, -0.05 * i as f64, 0.02 * i as f64))
+        .collect();
+    let mut rng = StdRng::seed_from_u64(7);
+    let one_by_one: Vec<Pose> = starts
+        .iter()
+        .map(|p| model.sample(p, u, &mut rng))
+        .collect();
+    let mut batch = starts.clone();
+    model.sample_each(batch.iter_mut(), u, &mut StdRng::seed_from_u64(7));
+    assert_eq!(batch, one_by_one, "{name}: sample_each against sample");
 }
 
 #[test]
