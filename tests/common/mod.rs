@@ -29,7 +29,10 @@ fn profile_dir() -> PathBuf {
     dir.to_path_buf()
 }
 
-/// The `khepera-emu` binary: next to the test binary, or built once with `$CARGO` (same profile).
+/// The `khepera-emu` binary: next to the test binary when it is newer than every source it is
+/// built from (`cargo test --workspace` builds it with the tests), else built once with `$CARGO`
+/// (same profile). Building it whenever it exists would compile a second copy of the emulator
+/// and its dependencies: `cargo build -p` resolves their features apart from the workspace's.
 pub fn emulator_binary() -> PathBuf {
     static BINARY: OnceLock<PathBuf> = OnceLock::new();
     BINARY
@@ -37,7 +40,7 @@ pub fn emulator_binary() -> PathBuf {
             let dir = profile_dir();
             let path = dir.join("khepera-emu");
             let cargo = std::env::var_os("CARGO");
-            if let Some(cargo) = cargo {
+            if let (Some(cargo), false) = (cargo, newer_than_its_sources(&path)) {
                 let mut build = Command::new(cargo);
                 build.args([
                     "build",
@@ -61,6 +64,38 @@ pub fn emulator_binary() -> PathBuf {
             path
         })
         .clone()
+}
+
+/// Whether `binary` exists and was written after every file of the emulator's and the protocol
+/// crate's sources and manifests, the workspace manifest and the lock file last changed.
+fn newer_than_its_sources(binary: &Path) -> bool {
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    let Some(built) = modified(binary) else {
+        return false;
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut pending: Vec<PathBuf> = [
+        "firmware_emulator/src",
+        "firmware_emulator/Cargo.toml",
+        "protocol/src",
+        "protocol/Cargo.toml",
+        "Cargo.toml",
+        "Cargo.lock",
+    ]
+    .iter()
+    .map(|p| root.join(p))
+    .collect();
+    while let Some(path) = pending.pop() {
+        if path.is_dir() {
+            let Ok(entries) = std::fs::read_dir(&path) else {
+                return false;
+            };
+            pending.extend(entries.flatten().map(|e| e.path()));
+        } else if modified(&path).is_none_or(|changed| changed > built) {
+            return false;
+        }
+    }
+    true
 }
 
 /// The `khepera` binary (built by cargo for integration tests).
