@@ -32,16 +32,11 @@ fn grid_slam_explores_the_walls_arena_and_saves_a_map_server_map() {
             "--mapper",
             "grid",
             "--plan",
-            "explore:30",
-            // Particles that all trust the odometry's calibration: the calibrating ones (the
-            // default, ±3 %) pay off on a return to mapped ground, which 30 s of exploring does
-            // not reach (measured with these seeds: 227.7 mm against dead reckoning's 112.6).
-            "--grid-gain-spread",
-            "0",
+            "explore:60",
         ])
         .args([
             "--particles",
-            "20",
+            "30",
             "--seed",
             "1",
             "--emu-seed",
@@ -65,11 +60,12 @@ fn grid_slam_explores_the_walls_arena_and_saves_a_map_server_map() {
         assert!((0.0..=1.0).contains(&v), "{key}: {s}");
     }
     assert!(f(&s, "map_cells_seen") > 500.0, "{s}");
-    // Measured with these seeds (test profile): pose RMSE 107.4 mm against dead reckoning's
-    // 112.6 mm, IoU 0.03 (docs/results.md has 5 seeds of 100 particles). Bounds: 1.5 × the RMSE,
-    // and never more than 20 % worse than dead reckoning.
+    // Measured with these seeds (the calibrating particles at their defaults, which pay off
+    // once the robot is back on mapped ground, some 60 s into the run): pose RMSE 47.2 mm
+    // against dead reckoning's 107.8 mm (docs/results.md has 5 seeds of 100 particles). Bounds:
+    // 1.5 × the RMSE, and clearly better than dead reckoning.
     let (rmse, odometry) = (f(&s, "pose_rmse_mm"), f(&s, "odometry_rmse_mm"));
-    assert!(rmse < 160.0 && rmse < 1.2 * odometry, "{s}");
+    assert!(rmse < 71.0 && rmse < 0.7 * odometry, "{s}");
     let map = json(&dir.path().join("map.json"));
     assert_eq!(map["mapper"], "grid");
     let grid = &map["grid"];

@@ -84,6 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                         grid_resolution_mm: 10.0,
                         grid_likelihood_exponent: GridSettings::default().likelihood_exponent,
                         grid_gain_spread: GridSettings::default().gain_spread,
+                        grid_gain_walk: GridSettings::default().gain_walk,
                         sensor_model: *model,
                         table: None,
                         filter: FilterArgs {
@@ -159,7 +160,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.seeds,
         first_seed.saturating_add(args.seeds - 1),
         args.filter.particles_or(50)?,
-        m.slip,
+        m.slip_for(MapperArg::Landmarks),
         m.p0,
         m.noise_per_mm,
         if m.negative_evidence { "on" } else { "off" },

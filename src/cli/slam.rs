@@ -70,9 +70,22 @@ pub struct ModelArgs {
     /// average, see docs/results.md).
     #[arg(long)]
     pub own_covariance: bool,
-    /// Probability per step that the robot was blocked (its body moved less than its wheels).
-    #[arg(long, default_value_t = 0.1)]
-    pub slip: f64,
+    /// Probability per step that the robot was blocked (its body moved less than its wheels)
+    /// [default: 0.1 with the landmark mapper, 0 with the grid mapper].
+    #[arg(long)]
+    pub slip: Option<f64>,
+}
+
+impl ModelArgs {
+    /// `--slip`, or its default for `mapper`: the landmark mapper's blocked particles explain a
+    /// landmark seen at a constant relative position; the grid mapper's would only shorten the
+    /// travel along walls, a bias nothing corrects (docs/results.md, "Grid SLAM on the emulator").
+    pub fn slip_for(&self, mapper: MapperArg) -> f64 {
+        self.slip.unwrap_or(match mapper {
+            MapperArg::Landmarks => 0.1,
+            MapperArg::Grid => 0.0,
+        })
+    }
 }
 
 /// The help of `--association` on the Khepera, whose landmarks carry no ids.
@@ -102,6 +115,11 @@ pub struct SlamSettings {
     /// (a fraction, 0.02 = 2 %), so a return to mapped ground can find the robot's.
     #[arg(long, default_value_t = GridSettings::default().gain_spread)]
     pub grid_gain_spread: f64,
+    /// The grid mapper's particles' wheel-gain errors take a random walk of this standard
+    /// deviation per √mm of travel, so resampling does not thin them out to a few values before
+    /// a return to mapped ground (0: constant).
+    #[arg(long, default_value_t = GridSettings::default().gain_walk)]
+    pub grid_gain_walk: f64,
     /// How proximity readings become range-bearing measurements.
     #[arg(long, value_enum, default_value_t = ModelArg::Weighted)]
     pub sensor_model: ModelArg,
@@ -194,8 +212,9 @@ impl SlamSettings {
         if !(0.0..=1.0).contains(&m.noise_per_mm) {
             bail!("--noise-per-mm {} is not in 0..=1", m.noise_per_mm);
         }
-        if !(0.0..=1.0).contains(&m.slip) {
-            bail!("--slip {} is not a probability in 0..=1", m.slip);
+        let slip = m.slip_for(self.mapper);
+        if !(0.0..=1.0).contains(&slip) {
+            bail!("--slip {slip} is not a probability in 0..=1");
         }
         if let Some(r) = m.sigma_range_mm.filter(|r| !(*r > 0.0 && *r <= 1000.0)) {
             bail!("--sigma-range-mm {r} is not in (0, 1000]");
@@ -244,10 +263,14 @@ impl SlamSettings {
                         self.grid_gain_spread
                     );
                 }
+                if !(0.0..0.01).contains(&self.grid_gain_walk) {
+                    bail!("--grid-gain-walk {} is not in 0..0.01", self.grid_gain_walk);
+                }
                 MapperConfig::Grid(GridSettings {
                     resolution_mm: self.grid_resolution_mm,
                     likelihood_exponent: self.grid_likelihood_exponent,
                     gain_spread: self.grid_gain_spread,
+                    gain_walk: self.grid_gain_walk,
                     ..GridSettings::default()
                 })
             }
@@ -259,7 +282,7 @@ impl SlamSettings {
             seed,
             step_timeout: self.step_timeout_s.map(Duration::from_secs_f64),
             poll_interval: Duration::from_millis(self.poll_interval_ms),
-            slip: m.slip,
+            slip,
             algorithm: self.filter.algorithm.algorithm(),
             new_landmark_likelihood: m.p0,
             noise_per_mm: m.noise_per_mm,

@@ -27,6 +27,8 @@ pub struct GridSettings {
     /// The particles' assumed differential wheel-gain errors are spread over ±this
     /// ([`GridConfig::gain_spread`]).
     pub gain_spread: f64,
+    /// Their random walk per √mm of travel ([`GridConfig::gain_walk`]).
+    pub gain_walk: f64,
 }
 
 impl Default for GridSettings {
@@ -37,6 +39,7 @@ impl Default for GridSettings {
             likelihood_exponent: 0.2,
             rest_samples: 2,
             gain_spread: 0.03,
+            gain_walk: 1e-4,
         }
     }
 }
@@ -98,6 +101,7 @@ pub fn grid_filter(
         geometry: GridGeometry::centred(0.0, 0.0, settings.extent_mm, settings.resolution_mm),
         likelihood_exponent: settings.likelihood_exponent,
         gain_spread: settings.gain_spread,
+        gain_walk: settings.gain_walk,
     };
     GridSlam::new(motion, IrBeams::default(), config, Pose::new(0.0, 0.0, 0.0))
         .map_err(|e| e.to_string())

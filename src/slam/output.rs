@@ -70,7 +70,7 @@ pub struct MapFile {
     pub resample: String,
     /// The seed of the filter's RNG.
     pub seed: u64,
-    /// Steps in the plan.
+    /// Steps in the plan (0 for an exploration, whose steps are decided as it goes).
     pub steps_planned: usize,
     /// Steps run.
     pub steps_done: usize,

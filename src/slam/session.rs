@@ -46,10 +46,16 @@ pub fn save_run(
 pub fn summary(record: &RunRecord) -> String {
     let m = &record.map;
     let mut s = String::new();
+    // An exploration decides its steps as it goes: there is no planned count to compare with.
+    let steps = if m.plan.starts_with("explore:") {
+        format!("{} steps ({}, decided as it went)", m.steps_done, m.plan)
+    } else {
+        format!("{} steps of {} ({})", m.steps_done, m.steps_planned, m.plan)
+    };
     let _ = writeln!(
         s,
-        "{} steps of {} ({}), {} with a measurement ({} model), {} resamplings, {} particles, seed {}",
-        m.steps_done, m.steps_planned, m.plan, m.measurements, m.sensor_model, m.resamples, m.particles, m.seed
+        "{steps}, {} with a measurement ({} model), {} resamplings, {} particles, seed {}",
+        m.measurements, m.sensor_model, m.resamples, m.particles, m.seed
     );
     let map = match &record.grid {
         Some(g) => format!(

@@ -4,8 +4,8 @@ use nalgebra::Matrix3;
 use rand::Rng;
 
 use super::super::{
-    circular_mean, effective_sample_size, log_sum_exp, pose_error, systematic, FastSlamError,
-    MotionModel, Pose, ResampleMode, StepInfo, WheelTravel,
+    circular_mean, effective_sample_size, log_sum_exp, pose_error, randn, systematic,
+    FastSlamError, MotionModel, Pose, ResampleMode, StepInfo, WheelTravel,
 };
 use super::occupancy::{tile_bytes, GridGeometry, OccupancyGrid};
 use super::sensor::GridSensor;
@@ -42,12 +42,20 @@ pub struct GridConfig {
     /// which a particle's own map cannot reveal; on a return to mapped ground the particles
     /// whose correction matches the robot's explain the map, and the filter keeps them.
     pub gain_spread: f64,
+    /// Each particle's [`GridParticle::gain_error`] takes a random walk of this standard
+    /// deviation per √mm of travel ([`GainError::travel`]); 0 keeps it constant. Resampling
+    /// copies particles, so without it the gain errors thin out to a few values long before a
+    /// return to mapped ground could tell them apart; the walk keeps neighbours of the
+    /// survivors alive (the artificial dynamics of parameter-estimating particle filters).
+    pub gain_walk: f64,
 }
 
 /// A control whose systematic error a particle can carry ([`GridConfig::gain_spread`]).
 pub trait GainError {
     /// The control as a robot with relative error `e` would have moved.
     fn with_gain_error(&self, e: f64) -> Self;
+    /// How far the control moves the robot, for the random walk of [`GridConfig::gain_walk`].
+    fn travel(&self) -> f64;
 }
 
 impl GainError for WheelTravel {
@@ -58,6 +66,11 @@ impl GainError for WheelTravel {
             left: self.left * (1.0 + e),
             right: self.right * (1.0 - e),
         }
+    }
+
+    /// The mean of the wheels' absolute travels, mm.
+    fn travel(&self) -> f64 {
+        0.5 * (self.left.abs() + self.right.abs())
     }
 }
 
@@ -78,6 +91,12 @@ impl GridConfig {
             return bad(format!(
                 "gain error spread {} is not in 0..0.5",
                 self.gain_spread
+            ));
+        }
+        if !(0.0..0.01).contains(&self.gain_walk) {
+            return bad(format!(
+                "gain error walk {} is not in 0..0.01",
+                self.gain_walk
             ));
         }
         if !(self.likelihood_exponent > 0.0 && self.likelihood_exponent <= 1.0) {
@@ -153,9 +172,14 @@ where
     }
 
     /// Moves every particle by a draw from the motion model, its control corrected by the
-    /// particle's [`GridParticle::gain_error`].
+    /// particle's [`GridParticle::gain_error`] (which first takes its random walk,
+    /// [`GridConfig::gain_walk`]).
     pub fn predict<R: Rng + ?Sized>(&mut self, u: &M::Control, rng: &mut R) {
+        let walk = self.config.gain_walk * u.travel().sqrt();
         for p in &mut self.particles {
+            if walk > 0.0 {
+                p.gain_error += walk * randn(rng);
+            }
             let u = u.with_gain_error(p.gain_error);
             p.pose = self.motion.sample(&p.pose, &u, rng);
         }
@@ -337,6 +361,7 @@ mod tests {
             geometry: GridGeometry::centred(200.0, 150.0, 250.0, 5.0),
             likelihood_exponent: 0.5,
             gain_spread: 0.0,
+            gain_walk: 0.0,
         };
         let start = Pose::new(120.0, 100.0, 0.0);
         let mut slam = GridSlam::new(motion, sensor, config, start).unwrap();
@@ -401,5 +426,59 @@ mod tests {
         let errors: Vec<f64> = spread.particles().iter().map(|p| p.gain_error).collect();
         assert!((errors[0] + 0.02 * 59.0 / 60.0).abs() < 1e-12, "{errors:?}");
         assert!(spread.mean_gain_error().abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_gain_walk_keeps_the_gain_errors_apart_through_resampling() {
+        let motion = DiffDrive {
+            wheel_base: 53.0,
+            noise_per_mm: 0.03,
+            noise_floor_mm: 0.1,
+        };
+        let sensor = Rangefinder {
+            max_range: 150.0,
+            sigma: 4.0,
+            random: 0.05,
+            log_odds: LogOdds::default(),
+        };
+        let distinct = |walk: f64| {
+            let config = GridConfig {
+                particles: 40,
+                resample: ResampleMode::Always,
+                geometry: GridGeometry::centred(200.0, 150.0, 250.0, 5.0),
+                likelihood_exponent: 1.0,
+                gain_spread: 0.02,
+                gain_walk: walk,
+            };
+            let start = Pose::new(120.0, 100.0, 0.0);
+            let mut slam = GridSlam::new(motion, sensor, config, start).unwrap();
+            let mut rng = StdRng::seed_from_u64(5);
+            let u = WheelTravel {
+                left: 2.0,
+                right: 2.0,
+            };
+            let mut pose = start;
+            for _ in 0..60 {
+                pose = motion.predict(&pose, &u);
+                slam.step(&u, Some(&scan(&pose)), &mut rng);
+            }
+            let mut g: Vec<f64> = slam.particles().iter().map(|p| p.gain_error).collect();
+            g.sort_by(f64::total_cmp);
+            g.dedup();
+            g.len()
+        };
+        // Resampled every step, constant gain errors thin out to a few copies (measured: 1);
+        // with the walk only the last resampling's copies share one (measured: 34 of 40).
+        let (constant, walking) = (distinct(0.0), distinct(1e-4));
+        assert!(constant < 5 && walking > 25, "{constant} {walking}");
+        let bad = GridConfig {
+            particles: 10,
+            resample: ResampleMode::Always,
+            geometry: GridGeometry::centred(0.0, 0.0, 250.0, 5.0),
+            likelihood_exponent: 1.0,
+            gain_spread: 0.0,
+            gain_walk: 0.5,
+        };
+        assert!(GridSlam::new(motion, sensor, bad, Pose::new(0.0, 0.0, 0.0)).is_err());
     }
 }

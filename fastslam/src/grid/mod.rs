@@ -23,6 +23,7 @@
 //!     geometry: GridGeometry::centred(0.0, 0.0, 500.0, 10.0),
 //!     likelihood_exponent: 1.0,
 //!     gain_spread: 0.0,
+//!     gain_walk: 0.0,
 //! };
 //! let mut slam = GridSlam::new(motion, sensor, config, Pose::new(0.0, 0.0, 0.0)).unwrap();
 //! let mut rng = StdRng::seed_from_u64(7);
