@@ -60,33 +60,54 @@ pub(crate) fn apply_misses(
     missed.clear();
     let pos = pose.xy();
     let reach2 = fov.max_range * fov.max_range;
-    // The heading's sine and cosine once per particle: a landmark clearly outside the field of
-    // view's bearing (its component along the heading below `range·cos(half_fov)` by a margin
-    // far above rounding) is rejected without its `atan2`, with the same outcome as the exact
-    // test below, which decides every other landmark.
+    // The bearing test by the component along the heading (sin/cos of the heading once per
+    // particle): a landmark whose component is below `range·cos(half_fov)` by a margin far
+    // above rounding is outside the field of view, one above it by the margin inside, with the
+    // outcome of the exact test (`atan2`), which decides only the landmarks in between. A
+    // subtree whose box lies wholly behind the least component a visible landmark can have is
+    // skipped.
     let (sin_t, cos_t) = pose.theta.sin_cos();
+    let margin = 1e-9;
     let cos_half = (fov.half_fov < std::f64::consts::PI).then(|| fov.half_fov.cos());
-    map.visit_near(
-        &pos,
-        |_| reach2,
-        |id, lm| {
-            let d = lm.mean - pos;
-            let range = d.norm();
-            if !(fov.min_range..=fov.max_range).contains(&range) || seen.contains(&id) {
-                return;
-            }
-            let ahead = cos_t * d.x + sin_t * d.y;
-            if cos_half.is_some_and(|ch| ahead < range * (ch - 1e-9)) {
-                return;
-            }
-            let bearing = wrap_angle(d.y.atan2(d.x) - pose.theta);
-            if fov.contains(range, bearing)
-                && !occluded(range, bearing, observed, rules.occlusion_radius)
-            {
-                missed.push((id, lm.observed < rules.confirm_after));
-            }
-        },
-    );
+    let least_ahead = cos_half.map(|ch| {
+        let least = if ch >= 0.0 {
+            fov.min_range
+        } else {
+            fov.max_range
+        } * ch;
+        least - margin * fov.max_range
+    });
+    let near = |min: &Vector2<f64>, max: &Vector2<f64>, _: f64| {
+        let dx = (min.x - pos.x).max(pos.x - max.x).max(0.0);
+        let dy = (min.y - pos.y).max(pos.y - max.y).max(0.0);
+        let corner_x = if cos_t >= 0.0 { max.x } else { min.x };
+        let corner_y = if sin_t >= 0.0 { max.y } else { min.y };
+        let most_ahead = cos_t * (corner_x - pos.x) + sin_t * (corner_y - pos.y);
+        !(dx * dx + dy * dy > reach2) && least_ahead.is_none_or(|l| !(most_ahead < l))
+    };
+    map.visit_boxes(near, |id, lm| {
+        let d = lm.mean - pos;
+        let range = d.norm();
+        if !(fov.min_range..=fov.max_range).contains(&range) || seen.contains(&id) {
+            return;
+        }
+        let ahead = cos_t * d.x + sin_t * d.y;
+        let inside = match cos_half {
+            Some(ch) if ahead < range * (ch - margin) => return,
+            Some(ch) => ahead > range * (ch + margin),
+            None => true,
+        };
+        if inside && rules.occlusion_radius <= 0.0 {
+            missed.push((id, lm.observed < rules.confirm_after));
+            return;
+        }
+        let bearing = wrap_angle(d.y.atan2(d.x) - pose.theta);
+        if fov.contains(range, bearing)
+            && !occluded(range, bearing, observed, rules.occlusion_radius)
+        {
+            missed.push((id, lm.observed < rules.confirm_after));
+        }
+    });
     for &(id, tentative) in missed.iter() {
         if tentative {
             map.remove(id);
