@@ -283,28 +283,28 @@ impl LandmarkMap {
         reach2: impl Fn(f64) -> f64,
         visit: impl FnMut(usize, &Landmark),
     ) {
-        let near = |min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64| {
+        let far = |min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64| {
             let b = Bounds {
                 min: *min,
                 max: *max,
                 max_var,
             };
-            !(b.dist2(p) > reach2(max_var))
+            b.dist2(p) > reach2(max_var)
         };
-        self.visit_boxes(near, visit);
+        self.visit_boxes(far, visit);
     }
 
-    /// Visits, in id order, every landmark of the subtrees whose bounding box `keep` accepts
-    /// (called with the box's lower and upper corners and the largest covariance trace inside
-    /// it): the general form of [`visit_near`](Self::visit_near) for callers whose region is not
+    /// Visits, in id order, every landmark except those of the subtrees whose bounding box
+    /// `prune` rejects (called with the box's lower and upper corners and the largest covariance
+    /// trace inside it): the general form of [`visit_near`](Self::visit_near) for callers whose region is not
     /// a disc. Allocates nothing.
     pub(crate) fn visit_boxes(
         &self,
-        keep: impl Fn(&Vector2<f64>, &Vector2<f64>, f64) -> bool,
+        prune: impl Fn(&Vector2<f64>, &Vector2<f64>, f64) -> bool,
         mut visit: impl FnMut(usize, &Landmark),
     ) {
         if let Some(r) = &self.root {
-            visit_rec(r, self.depth, 0, &keep, &mut visit);
+            visit_rec(r, self.depth, 0, &prune, &mut visit);
         }
     }
 
@@ -342,11 +342,11 @@ fn visit_rec(
     node: &Tree,
     level: u32,
     prefix: usize,
-    keep: &impl Fn(&Vector2<f64>, &Vector2<f64>, f64) -> bool,
+    prune: &impl Fn(&Vector2<f64>, &Vector2<f64>, f64) -> bool,
     visit: &mut impl FnMut(usize, &Landmark),
 ) {
     let b = node.bounds();
-    if !keep(&b.min, &b.max, b.max_var) {
+    if prune(&b.min, &b.max, b.max_var) {
         return;
     }
     match node {
@@ -359,7 +359,7 @@ fn visit_rec(
             let l = level.saturating_sub(1);
             for (bit, c) in n.ch.iter().enumerate() {
                 if let Some(c) = c {
-                    visit_rec(c, l, prefix | (bit << (LEAF_BITS + l)), keep, visit);
+                    visit_rec(c, l, prefix | (bit << (LEAF_BITS + l)), prune, visit);
                 }
             }
         }

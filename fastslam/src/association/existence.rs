@@ -77,15 +77,15 @@ pub(crate) fn apply_misses(
         } * ch;
         least - margin * fov.max_range
     });
-    let near = |min: &Vector2<f64>, max: &Vector2<f64>, _: f64| {
+    let out_of_view = |min: &Vector2<f64>, max: &Vector2<f64>, _: f64| {
         let dx = (min.x - pos.x).max(pos.x - max.x).max(0.0);
         let dy = (min.y - pos.y).max(pos.y - max.y).max(0.0);
         let corner_x = if cos_t >= 0.0 { max.x } else { min.x };
         let corner_y = if sin_t >= 0.0 { max.y } else { min.y };
         let most_ahead = cos_t * (corner_x - pos.x) + sin_t * (corner_y - pos.y);
-        !(dx * dx + dy * dy > reach2) && least_ahead.is_none_or(|l| !(most_ahead < l))
+        dx * dx + dy * dy > reach2 || least_ahead.is_some_and(|l| most_ahead < l)
     };
-    map.visit_boxes(near, |id, lm| {
+    map.visit_boxes(out_of_view, |id, lm| {
         let d = lm.mean - pos;
         let range = d.norm();
         if !(fov.min_range..=fov.max_range).contains(&range) || seen.contains(&id) {
