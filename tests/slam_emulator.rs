@@ -213,7 +213,8 @@ fn check_png(path: &std::path::Path, colours: &[[u8; 3]]) {
 fn check(case: usize) {
     {
         let (world, seed, flags, rmse, lerr, falses) = CASES[case];
-        let mut args = vec!["--world", world, "--seed", seed, "--emu-seed", seed];
+        // The report's experiment: its arena, its plan, the landmark mapper.
+        let mut args = vec!["--report", world, "--seed", seed, "--emu-seed", seed];
         args.extend_from_slice(flags);
         let (dir, s) = demo(&args);
         let found = f(&s, "obstacles_found");

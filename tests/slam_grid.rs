@@ -1,5 +1,5 @@
-//! Grid FastSLAM end to end: `khepera demo --mapper grid --plan explore:SECONDS` on the walls
-//! arena in `khepera-emu` (link clock, no pacing, fixed seeds), the map in the ROS map_server
+//! Grid FastSLAM end to end: `khepera demo` (its default: grid SLAM, `--plan explore:90`) on the
+//! walls arena in `khepera-emu` (link clock, no pacing, fixed seeds), the map in the ROS map_server
 //! format, scored against the emulator's truth; clear errors for bad grid and explore flags.
 
 mod common;
@@ -21,53 +21,48 @@ fn f(v: &serde_json::Value, key: &str) -> f64 {
 }
 
 #[test]
-fn grid_slam_explores_the_walls_arena_and_saves_a_map_server_map() {
+fn the_demo_explores_the_walls_arena_with_grid_slam_and_saves_a_map_server_map() {
     emulator_binary();
     let dir = tempfile::tempdir().unwrap();
+    // The demo's defaults: walls, grid SLAM, explore:90, 100 particles, the 1 % wheel error.
     let out = Command::new(khepera_binary())
-        .args([
-            "demo",
-            "--world",
-            "walls",
-            "--mapper",
-            "grid",
-            "--plan",
-            "explore:60",
-        ])
-        .args([
-            "--particles",
-            "30",
-            "--seed",
-            "1",
-            "--emu-seed",
-            "1",
-            "--out",
-        ])
+        .args(["demo", "--seed", "1", "--emu-seed", "1", "--out"])
         .arg(dir.path())
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "demo failed:\n{stderr}");
     assert!(
-        stderr.contains("grid mapper") || String::from_utf8_lossy(&out.stdout).contains("IoU"),
+        stderr.contains("on walls") && stderr.contains("grid SLAM"),
         "{stderr}"
+    );
+    assert!(
+        stderr.contains("steps (explore:90, decided as it went)"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("dead reckoning") && stdout.contains("IoU"),
+        "{stdout}"
     );
     let s = json(&dir.path().join("score.json"));
     assert_eq!(f(&s, "steps_matched"), f(&s, "steps_total"), "{s}");
-    assert!(f(&s, "steps_total") > 50.0, "the exploration moved: {s}");
-    for key in ["map_precision", "map_recall", "map_iou"] {
+    assert!(f(&s, "steps_total") > 200.0, "the exploration moved: {s}");
+    for key in ["map_precision", "map_recall", "map_iou", "map_iou_1cell"] {
         let v = f(&s, key);
         assert!((0.0..=1.0).contains(&v), "{key}: {s}");
     }
-    assert!(f(&s, "map_cells_seen") > 500.0, "{s}");
-    // Measured with these seeds (the calibrating particles at their defaults, which pay off
-    // once the robot is back on mapped ground, some 60 s into the run): pose RMSE 47.2 mm
-    // against dead reckoning's 107.8 mm (docs/results.md has 5 seeds of 100 particles). Bounds:
-    // 1.5 × the RMSE, and clearly better than dead reckoning.
+    assert!(f(&s, "map_cells_seen") > 1000.0, "{s}");
+    // Measured with these seeds: pose RMSE 53.9 mm against dead reckoning's 198.2 mm, IoU 0.17
+    // (0.55 within one cell; docs/results.md has 5 seeds). Bounds: 1.5 × the RMSE, and at most
+    // half of dead reckoning's (issue 13's target).
     let (rmse, odometry) = (f(&s, "pose_rmse_mm"), f(&s, "odometry_rmse_mm"));
-    assert!(rmse < 71.0 && rmse < 0.7 * odometry, "{s}");
+    assert!(rmse < 81.0 && rmse < 0.5 * odometry, "{s}");
+    assert!(f(&s, "map_iou_1cell") > 0.4, "{s}");
     let map = json(&dir.path().join("map.json"));
     assert_eq!(map["mapper"], "grid");
+    assert_eq!(map["plan"], "explore:90");
+    assert_eq!(map["particles"], 100);
     let grid = &map["grid"];
     let (w, h) = (f(grid, "width") as usize, f(grid, "height") as usize);
     let pgm = std::fs::read(dir.path().join("map.pgm")).unwrap();

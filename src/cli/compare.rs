@@ -80,7 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     let name = format!("{world}-{model_name}-{resample}-{seed}").replace(':', "");
                     let settings = SlamSettings {
                         plan: None,
-                        mapper: MapperArg::Landmarks,
+                        mapper: Some(MapperArg::Landmarks),
                         grid_resolution_mm: 10.0,
                         grid_likelihood_exponent: GridSettings::default().likelihood_exponent,
                         grid_gain_spread: GridSettings::default().gain_spread,

@@ -1,5 +1,7 @@
 //! `khepera demo` (the README's main command): the controller on an emulated robot (the
-//! `khepera-emulator` library on a pty, link clock), scored against the emulator's truth.
+//! `khepera-emulator` library on a pty, link clock), scored against the emulator's truth. By
+//! default grid SLAM explores the walls arena with the 1 % wheel error; `--report fig11|fig15`
+//! runs the report's experiment (its arena, its plan, landmark FastSLAM) instead.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -17,26 +19,54 @@ use khepera_emulator::truth::obstacles_path;
 
 use super::emulator::{calibrate, Emulator, OdometryError};
 use super::score::text;
-use super::slam::{drive, interrupt_flag, load_truth, ModelArg, SlamSettings};
+use clap::ValueEnum as _;
+
+use super::slam::{drive, interrupt_flag, load_truth, MapperArg, ModelArg, SlamSettings};
 
 /// The client's timeout on the emulator's link clock: generous, since a reply can only be late
 /// because the machine is busy, never because the line is.
 const LINK_CLOCK_TIMEOUT: Duration = Duration::from_secs(5);
 
+/// The plan of the default demo: wall following, back to where it met the first wall.
+pub const DEMO_PLAN: &str = "explore:90";
+
+/// The report's experiments `--report` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReportArg {
+    /// Figures 11–14: one obstacle, the simple sensor model.
+    Fig11,
+    /// Figures 15–18: three obstacles (the sensor model is --sensor-model's).
+    Fig15,
+}
+
+impl ReportArg {
+    /// The world's and the plan's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReportArg::Fig11 => "fig11",
+            ReportArg::Fig15 => "fig15",
+        }
+    }
+}
+
 /// `khepera demo`.
 #[derive(Debug, clap::Args)]
 #[command(
     mut_arg("seed", |a| a.help("Seed of the filter's random draws (the emulator's is --emu-seed)")),
-    mut_arg("plan", |a| a.help("The path: `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: the world's own plan for fig11 and fig15, else fig11]"))
+    mut_arg("plan", |a| a.help("The path: `explore:SECONDS` (wall following), `fig11`, `fig15` (the report's) or a plan file (see docs/slam.md) [default: explore:90 with the grid mapper; with landmarks the world's own plan for fig11 and fig15, else fig11]"))
 )]
 pub struct Args {
     /// Output directory: map, trajectory, particles, plots, truth, score.json.
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
-    /// The emulator's world: fig11, fig15 (the report's arenas), walls (walls and obstacles, for
-    /// grid SLAM), empty or a world file.
-    #[arg(long, default_value = "fig11")]
-    pub world: String,
+    /// The report's experiment instead of the grid demo: its arena, its plan and the landmark
+    /// mapper (each still overridable by --plan, --mapper) [default: none, the grid demo].
+    #[arg(long, value_enum, conflicts_with = "world")]
+    pub report: Option<ReportArg>,
+    /// The emulator's world: walls (walls and obstacles), fig11, fig15 (the report's arenas),
+    /// empty or a world file [default: walls, or --report's arena].
+    #[arg(long)]
+    pub world: Option<String>,
     /// Seed of the emulator (sensor noise, wheel slip); the filter's seed is --seed.
     #[arg(long, default_value_t = 1)]
     pub emu_seed: u64,
@@ -124,19 +154,51 @@ pub fn run_on_emulator(
     Ok(DemoRun { record, score })
 }
 
+/// The world and the settings `args` ask for, the demo's defaults filled in: grid SLAM
+/// exploring walls, or with `--report` the report's arena, plan and landmark mapper.
+pub fn resolve(args: &Args) -> (String, SlamSettings) {
+    let report = args.report.map(ReportArg::name);
+    let world = args
+        .world
+        .clone()
+        .or(report.map(String::from))
+        .unwrap_or_else(|| "walls".into());
+    let mut settings = args.settings.clone();
+    let mapper = settings.mapper.unwrap_or(if report.is_some() {
+        MapperArg::Landmarks
+    } else {
+        MapperArg::Grid
+    });
+    settings.mapper = Some(mapper);
+    if settings.plan.is_none() {
+        // Otherwise run_on_emulator picks the world's own plan for fig11 and fig15.
+        settings.plan = match (report, mapper) {
+            (Some(r), _) => Some(r.into()),
+            (None, MapperArg::Grid) => Some(DEMO_PLAN.into()),
+            (None, MapperArg::Landmarks) => None,
+        };
+    }
+    (world, settings)
+}
+
 /// Runs `khepera demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupt = interrupt_flag();
     let started = std::time::Instant::now();
+    let (world, settings) = resolve(&args);
     eprintln!(
-        "khepera demo: the emulated robot on {} (seed {}), the controller on its pty ...",
-        args.world, args.emu_seed
+        "khepera demo: the emulated robot on {world} (seed {}), {} SLAM on its pty ...",
+        args.emu_seed,
+        settings
+            .mapper()
+            .to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_string()),
     );
     let demo = run_on_emulator(
-        &args.world,
+        &world,
         args.emu_seed,
         args.odometry_error,
-        &args.settings,
+        &settings,
         &args.out,
         &interrupt,
     )?;

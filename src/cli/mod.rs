@@ -70,8 +70,8 @@ pub enum Command {
     Calibrate(calibrate::Args),
     /// Score a SLAM run against the emulator's ground truth.
     Score(score::Args),
-    /// The demo: an emulated robot on the report's arena, the SLAM controller on it, scores and
-    /// plots.
+    /// The demo: an emulated robot explores an arena of walls and obstacles, grid SLAM maps it;
+    /// scores, plots and the map against dead reckoning (--report fig11: the report's experiment).
     #[cfg(feature = "emulator")]
     Demo(demo::Args),
     /// The report's comparisons: worlds × sensor models × resampling, scored, as a table.

@@ -94,16 +94,22 @@ pub const ASSOCIATION_HELP: &str =
 
 /// The SLAM settings shared by `slam` and `demo`.
 #[derive(Debug, Clone, clap::Args)]
-#[command(mut_arg("association", |a| a.help(ASSOCIATION_HELP).default_value("ml-greedy")))]
+#[command(
+    mut_arg("association", |a| a.help(ASSOCIATION_HELP).default_value("ml-greedy")),
+    mut_arg("particles", |a| a
+        .default_value(None::<&str>)
+        .help("Number of particles [default: 100 with the grid mapper, 50 with landmarks]"))
+)]
 pub struct SlamSettings {
     /// The path: `fig11`, `fig15` (the report's), `explore:SECONDS` (wall following for SECONDS
     /// of motion, then back to where it met the wall) or a plan file (see docs/slam.md)
     /// [default: fig11].
     #[arg(long)]
     pub plan: Option<String>,
-    /// What the filter maps: landmarks (the report's system) or an occupancy grid.
-    #[arg(long, value_enum, default_value_t = MapperArg::Landmarks)]
-    pub mapper: MapperArg,
+    /// What the filter maps: landmarks (the report's system) or an occupancy grid [default:
+    /// landmarks; `khepera demo`: grid, landmarks with --report].
+    #[arg(long, value_enum)]
+    pub mapper: Option<MapperArg>,
     /// The grid mapper's cell size, mm.
     #[arg(long, default_value_t = 10.0)]
     pub grid_resolution_mm: f64,
@@ -180,6 +186,11 @@ pub struct Prepared {
 }
 
 impl SlamSettings {
+    /// The mapper asked for (`khepera slam`'s default: landmarks, the report's system).
+    pub fn mapper(&self) -> MapperArg {
+        self.mapper.unwrap_or(MapperArg::Landmarks)
+    }
+
     /// Loads the plan and the table, checks the flags.
     pub fn prepare(&self) -> anyhow::Result<Prepared> {
         let plan = Plan::load(self.plan.as_deref().unwrap_or("fig11"))?;
@@ -200,7 +211,10 @@ impl SlamSettings {
                 SensorModel::Likelihood(Box::new(m))
             }
         };
-        let particles = self.filter.particles_or(50)?;
+        let particles = self.filter.particles_or(match self.mapper() {
+            MapperArg::Grid => 100,
+            MapperArg::Landmarks => 50,
+        })?;
         let resample = self.filter.resample_or(ResampleMode::EffectiveBelow(0.5))?;
         let association = self
             .filter
@@ -212,7 +226,7 @@ impl SlamSettings {
         if !(0.0..=1.0).contains(&m.noise_per_mm) {
             bail!("--noise-per-mm {} is not in 0..=1", m.noise_per_mm);
         }
-        let slip = m.slip_for(self.mapper);
+        let slip = m.slip_for(self.mapper());
         if !(0.0..=1.0).contains(&slip) {
             bail!("--slip {slip} is not a probability in 0..=1");
         }
@@ -242,7 +256,7 @@ impl SlamSettings {
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(1, |d| d.as_nanos() as u64)
         });
-        let mapper = match self.mapper {
+        let mapper = match self.mapper() {
             MapperArg::Landmarks => MapperConfig::Landmarks,
             MapperArg::Grid => {
                 if !(1.0..=100.0).contains(&self.grid_resolution_mm) {
