@@ -130,10 +130,14 @@ impl<M: MotionModel> FastSlam<M> {
             )));
         }
         let log_w = -(config.particles as f64).ln();
+        let mut map = LandmarkMap::new();
+        if !spatial_queries(&config) {
+            map.drop_spatial_index();
+        }
         let particle = Particle {
             pose: initial_pose,
             log_weight: log_w,
-            map: LandmarkMap::new(),
+            map,
             pose_cov: Matrix3::zeros(),
         };
         Ok(Self {
@@ -162,6 +166,9 @@ impl<M: MotionModel> FastSlam<M> {
         let mut f = Self::new(motion, sensor, config, initial_pose)?;
         for p in &mut f.particles {
             p.map = map.clone();
+            if !spatial_queries(&config) {
+                p.map.drop_spatial_index();
+            }
         }
         Ok(f)
     }
@@ -595,6 +602,12 @@ impl<M: MotionModel> FastSlam<M> {
             }
         }
     }
+}
+
+/// Whether the filter queries its maps by position: any association but the known one, and the
+/// existence rules' misses.
+fn spatial_queries(config: &Config) -> bool {
+    config.association != Association::Known || config.confirm_after > 1 || config.negative_evidence
 }
 
 /// The EKF update of one landmark given the measurement Jacobian, innovation and inverse

@@ -161,6 +161,9 @@ pub struct LandmarkMap {
     depth: u32,
     len: usize,
     next_id: usize,
+    /// Updates leave the subtrees' bounding boxes as they were (a filter that never queries by
+    /// position); the spatial queries then visit every landmark.
+    unindexed: bool,
 }
 
 impl LandmarkMap {
@@ -187,6 +190,14 @@ impl LandmarkMap {
     /// Depth of the tree (number of inner levels above the leaves).
     pub fn depth(&self) -> u32 {
         self.depth
+    }
+
+    /// Stops keeping the bounding boxes up to date on [`update`](Self::update), for a map that
+    /// is read by id only (the filter's known association without existence rules): saves the
+    /// boxes' recomputation on every update. [`visit_near`](Self::visit_near) stays correct but
+    /// visits every landmark. Not undone; a clone keeps it.
+    pub(crate) fn drop_spatial_index(&mut self) {
+        self.unindexed = true;
     }
 
     fn capacity(&self) -> usize {
@@ -264,9 +275,9 @@ impl LandmarkMap {
         if self.get(id).is_none() {
             return false;
         }
-        let depth = self.depth;
+        let (depth, bounds) = (self.depth, !self.unindexed);
         match self.root.as_mut() {
-            Some(root) => update_rec(root, id, depth, f),
+            Some(root) => update_rec(root, id, depth, bounds, f),
             None => false,
         }
     }
@@ -303,8 +314,13 @@ impl LandmarkMap {
         prune: impl Fn(&Vector2<f64>, &Vector2<f64>, f64) -> bool,
         mut visit: impl FnMut(usize, &Landmark),
     ) {
-        if let Some(r) = &self.root {
-            visit_rec(r, self.depth, 0, &prune, &mut visit);
+        match &self.root {
+            Some(r) if self.unindexed => {
+                let none = |_: &Vector2<f64>, _: &Vector2<f64>, _: f64| false;
+                visit_rec(r, self.depth, 0, &none, &mut visit);
+            }
+            Some(r) => visit_rec(r, self.depth, 0, &prune, &mut visit),
+            None => {}
         }
     }
 
@@ -413,7 +429,15 @@ fn put_rec(
     res
 }
 
-fn update_rec(node: &mut Tree, id: usize, level: u32, f: impl FnOnce(&mut Landmark)) -> bool {
+/// Applies `f` to landmark `id` below `node`, recomputing the bounding boxes on the path when
+/// `bounds`.
+fn update_rec(
+    node: &mut Tree,
+    id: usize,
+    level: u32,
+    bounds: bool,
+    f: impl FnOnce(&mut Landmark),
+) -> bool {
     match node {
         Tree::Leaf(leaf) if level == 0 => {
             let i = id & (LEAF - 1);
@@ -422,7 +446,9 @@ fn update_rec(node: &mut Tree, id: usize, level: u32, f: impl FnOnce(&mut Landma
             }
             let l = Arc::make_mut(leaf);
             f(&mut l.slots[i]);
-            l.update_bounds();
+            if bounds {
+                l.update_bounds();
+            }
             true
         }
         Tree::Inner(inner) if level > 0 => {
@@ -430,9 +456,11 @@ fn update_rec(node: &mut Tree, id: usize, level: u32, f: impl FnOnce(&mut Landma
             let Some(c) = n.ch[child_bit(id, level)].as_mut() else {
                 return false;
             };
-            let done = update_rec(c, id, level - 1, f);
-            if let Some(b) = children_bounds(&n.ch) {
-                n.bounds = b;
+            let done = update_rec(c, id, level - 1, bounds, f);
+            if bounds {
+                if let Some(b) = children_bounds(&n.ch) {
+                    n.bounds = b;
+                }
             }
             done
         }
@@ -499,5 +527,36 @@ impl<'a> Iterator for Iter<'a> {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_map_without_the_index_still_finds_moved_landmarks() {
+        let mut map = LandmarkMap::new();
+        for i in 0..40 {
+            map.insert(Landmark {
+                mean: Vector2::new(i as f64, 0.0),
+                cov: Matrix2::identity(),
+                ..EMPTY
+            });
+        }
+        map.drop_spatial_index();
+        // Moved far from where the boxes were last computed.
+        assert!(map.update(3, |l| l.mean = Vector2::new(500.0, 500.0)));
+        let mut near = Vec::new();
+        map.visit_near(
+            &Vector2::new(500.0, 500.0),
+            |_| 4.0,
+            |id, lm| {
+                if (lm.mean - Vector2::new(500.0, 500.0)).norm_squared() <= 4.0 {
+                    near.push(id);
+                }
+            },
+        );
+        assert_eq!(near, vec![3]);
     }
 }
