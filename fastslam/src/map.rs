@@ -272,7 +272,7 @@ impl LandmarkMap {
     /// Changes one landmark in place (copying only the path to it if shared). Returns `false`
     /// when `id` is absent.
     pub fn update(&mut self, id: usize, f: impl FnOnce(&mut Landmark)) -> bool {
-        if self.get(id).is_none() {
+        if id >= self.capacity() {
             return false;
         }
         let (depth, bounds) = (self.depth, !self.unindexed);

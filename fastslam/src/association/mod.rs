@@ -93,8 +93,12 @@ pub(crate) fn score(
 ) -> Option<Scored> {
     let pred = sensor.predict(mean, &lm.mean)?;
     let v = RangeBearing::innovation(z, &pred.z);
-    let s =
-        pred.h_s * pose_cov * pred.h_s.transpose() + pred.h_m * lm.cov * pred.h_m.transpose() + r;
+    // FastSLAM 1.0 (and a freshly sampled 2.0 pose) has no pose covariance: skip its product.
+    let s = if pose_cov.iter().all(|&c| c == 0.0) {
+        pred.h_m * lm.cov * pred.h_m.transpose() + r
+    } else {
+        pred.h_s * pose_cov * pred.h_s.transpose() + pred.h_m * lm.cov * pred.h_m.transpose() + r
+    };
     let det = s.determinant();
     if det.is_nan() || det <= 0.0 || !det.is_finite() {
         return None;
