@@ -128,7 +128,7 @@ pub const MAX_ROBOTS: usize = 256;
 /// Options of the robot server.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Built-in world (empty, fig11, fig15) or a file: ARENA text matrix, PNG, TIFF or PGM.
+    /// Built-in world (empty, fig11, fig15, walls) or a file: ARENA text matrix, PNG, TIFF or PGM.
     #[arg(long, value_name = "NAME|FILE", default_value = "empty")]
     pub world: String,
     /// Publish a symlink to the pty slave here (replaced atomically, removed on exit). A link

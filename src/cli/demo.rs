@@ -9,7 +9,6 @@ use std::time::Duration;
 
 use anyhow::{bail, Context as _};
 use khepera::client::{open_serial, ClientConfig};
-use khepera::slam::arenas;
 use khepera::slam::controller::RunRecord;
 use khepera::slam::plots::Truth;
 use khepera::slam::score::{score_run, Score};
@@ -97,16 +96,6 @@ pub fn run_on_emulator(
     interrupt: &AtomicBool,
 ) -> anyhow::Result<DemoRun> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    // `walls` is built here (khepera::slam::arenas) and handed to the emulator as a file.
-    let arena;
-    let world = if world == "walls" {
-        arena = out.join("walls.arena");
-        std::fs::write(&arena, arenas::walls())
-            .with_context(|| format!("writing {}", arena.display()))?;
-        arena.to_str().context("the output path is not UTF-8")?
-    } else {
-        world
-    };
     let truth_path = out.join("truth.csv");
     let mut emu = Emulator::start(world, &truth_path, emu_seed, odometry_error)?;
     let mut settings = settings.clone();

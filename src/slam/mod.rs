@@ -9,7 +9,6 @@
 //! Modules: [`plan`] (the report's paths and plan files), [`sensor`] (weighted, look-up table,
 //! likelihood), [`world`] and [`score`] (ground truth and scores).
 
-pub mod arenas;
 pub mod controller;
 pub mod explore;
 pub mod grid;

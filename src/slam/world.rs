@@ -2,9 +2,10 @@
 //! frame (x = column − 0.5, y = height − row + 0.5 for a 1-based cell's centre, mm; heading
 //! counter-clockwise from +x; see `khepera-emu`'s world module).
 //!
-//! A world comes from a built-in name (`empty`, `fig11`, `fig15`: the report's arenas, built from
-//! the same rows and columns as the emulator's), from the `*.obstacles.json` file `khepera-emu
-//! --truth` writes (format `khepera-emu-obstacles/1`), or from a KiKS ARENA text matrix.
+//! A world comes from a built-in name (`empty`, `fig11`, `fig15`: the report's arenas; `walls`:
+//! the grid demo's; the same rows and columns as the emulator's, tests/builtin_worlds.rs), from
+//! the `*.obstacles.json` file `khepera-emu --truth` writes (format `khepera-emu-obstacles/1`),
+//! or from a KiKS ARENA text matrix.
 
 use std::path::Path;
 
@@ -179,7 +180,7 @@ type Spec = (
     &'static [(usize, usize, usize, usize)],
 );
 
-const BUILTIN: [(&str, Spec); 3] = [
+const BUILTIN: [(&str, Spec); 4] = [
     ("empty", (650, 500, (250, 325, 90.0), &[])),
     (
         "fig11",
@@ -198,7 +199,27 @@ const BUILTIN: [(&str, Spec); 3] = [
             ],
         ),
     ),
+    (
+        "walls",
+        (
+            600,
+            450,
+            (340, 111, 270.0),
+            &[
+                (1, 190, 221, 240),
+                (406, 450, 371, 430),
+                (216, 260, 556, 600),
+                (121, 150, 1, 30),
+                (201, 230, 361, 390),
+            ],
+        ),
+    ),
 ];
+
+/// The built-in worlds' names.
+pub fn builtin_names() -> impl Iterator<Item = &'static str> {
+    BUILTIN.iter().map(|(name, _)| *name)
+}
 
 impl World {
     /// A built-in world by name.
@@ -233,7 +254,8 @@ impl World {
         let text = read_text(Path::new(spec), MAX_WORLD_BYTES, "world files").map_err(|e| {
             fail(match e {
                 InputError::Io { error, .. } => format!(
-                    "not a built-in world (empty, fig11, fig15) and not a readable file: {error}"
+                    "not a built-in world ({}) and not a readable file: {error}",
+                    builtin_names().collect::<Vec<_>>().join(", ")
                 ),
                 other => other.to_string(),
             })

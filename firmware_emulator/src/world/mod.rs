@@ -34,6 +34,7 @@ mod surroundings;
 pub use arena::parse_arena;
 #[cfg(test)]
 pub(crate) use arena::test_world;
+pub use builtin::NAMES as BUILTIN_NAMES;
 pub use export::{ObstacleExport, RectMm};
 pub use grid::Grid;
 pub use surroundings::{Surroundings, Walls};
@@ -137,7 +138,7 @@ impl World {
         self
     }
 
-    /// A built-in world (`empty`, `fig11`, `fig15`) or a world file (ARENA text matrix, or a
+    /// A built-in world (`empty`, `fig11`, `fig15`, `walls`) or a world file (ARENA text matrix, or a
     /// PNG/TIFF/PGM image), chosen the way `--world NAME|FILE` does.
     pub fn load(name_or_path: &str) -> Result<World> {
         if let Some(world) = builtin::builtin(name_or_path) {
