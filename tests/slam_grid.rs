@@ -45,6 +45,20 @@ fn the_demo_explores_the_walls_arena_with_grid_slam_and_saves_a_map_server_map()
         stdout.contains("dead reckoning") && stdout.contains("IoU"),
         "{stdout}"
     );
+    // The listing is what the run wrote, the map server map included.
+    for file in [
+        "map.pgm",
+        "map.yaml",
+        "map.png",
+        "score.json",
+        "estimate.png",
+    ] {
+        let listed = format!("{}", dir.path().join(file).display());
+        assert!(
+            stdout.lines().any(|l| l.trim() == listed),
+            "{file}:\n{stdout}"
+        );
+    }
     let s = json(&dir.path().join("score.json"));
     assert_eq!(f(&s, "steps_matched"), f(&s, "steps_total"), "{s}");
     assert!(f(&s, "steps_total") > 200.0, "the exploration moved: {s}");

@@ -170,10 +170,29 @@ pub fn resolve(args: &Args) -> (String, SlamSettings) {
     (world, settings)
 }
 
+/// The files in `dir` written at or after `since`, by name.
+fn written_since(dir: &Path, since: std::time::SystemTime) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut written: Vec<PathBuf> = entries
+        .flatten()
+        .filter(|e| {
+            e.metadata()
+                .and_then(|m| m.modified())
+                .is_ok_and(|t| t >= since)
+        })
+        .map(|e| e.path())
+        .collect();
+    written.sort();
+    written
+}
+
 /// Runs `khepera demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupt = interrupt_flag();
     let started = std::time::Instant::now();
+    let began = std::time::SystemTime::now();
     let (world, settings) = resolve(&args);
     eprintln!(
         "khepera demo: the emulated robot on {world} (seed {}), {} SLAM on its pty ...",
@@ -198,20 +217,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64(),
         args.out.display()
     );
-    for f in [
-        "score.json",
-        "map.json",
-        "trajectory.csv",
-        "particles.csv",
-        "truth.svg",
-        "truth.png",
-        "particles.svg",
-        "particles.png",
-        "estimate.svg",
-        "estimate.png",
-        "truth.csv",
-    ] {
-        println!("  {}", args.out.join(f).display());
+    for path in written_since(&args.out, began) {
+        println!("  {}", path.display());
     }
     if let Some(e) = &demo.record.error {
         bail!("{e} (the map so far is saved in {})", args.out.display());
