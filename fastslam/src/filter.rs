@@ -515,6 +515,10 @@ impl<M: MotionModel> FastSlam<M> {
             return;
         }
         for o in obs {
+            if self.config.association == Association::Known {
+                self.update_known_fs1(p, o, seen);
+                continue;
+            }
             match self.associate(&p.map, &p.pose, &zero, o) {
                 Match::Existing(c) => {
                     // FastSLAM 1.0: the pose is fixed, so the association's prediction and
@@ -532,6 +536,31 @@ impl<M: MotionModel> FastSlam<M> {
                 }
                 Match::Skip => {}
             }
+        }
+    }
+
+    /// FastSLAM 1.0 with known association, one observation: scores and updates the landmark
+    /// in one walk of the map (what [`associate`](Self::associate) and an EKF update after it
+    /// do in two), or adds it when new.
+    fn update_known_fs1(&self, p: &mut Particle, o: &Observation, seen: &mut Vec<usize>) {
+        let Some(id) = o.id else { return };
+        let (sensor, pose, r) = (&self.sensor, p.pose, o.covariance_or(&self.sensor.r));
+        let mut log_lik = None;
+        let present = p.map.update(id, |lm| {
+            let zero = Matrix3::zeros();
+            if let Some(c) = association::score(sensor, &pose, &zero, &r, &o.z, id, lm) {
+                ekf_apply(lm, &c.pred.h_m, &c.v, &c.s_inv);
+                log_lik = Some(c.log_lik);
+            }
+        });
+        if !present {
+            if let Some(id) = self.insert_new(&mut p.map, &p.pose, o) {
+                p.log_weight += self.log_p0();
+                seen.push(id);
+            }
+        } else if let Some(l) = log_lik {
+            p.log_weight += l;
+            seen.push(id);
         }
     }
 
