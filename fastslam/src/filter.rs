@@ -220,11 +220,12 @@ impl<M: MotionModel> FastSlam<M> {
             }
             Algorithm::FastSlam2 => {
                 let limit2 = self.config.max_pending_heading_std.powi(2);
+                let items = self
+                    .particles
+                    .iter_mut()
+                    .map(|p| (&mut p.pose, &mut p.pose_cov));
+                self.motion.propagate_each(items, u);
                 for p in &mut self.particles {
-                    let f = self.motion.jacobian_pose(&p.pose, u);
-                    let q = self.motion.process_noise(&p.pose, u);
-                    p.pose_cov = f * p.pose_cov * f.transpose() + q;
-                    p.pose = self.motion.predict(&p.pose, u);
                     if p.pose_cov[(2, 2)] > limit2 {
                         p.pose = sample_gaussian3(&p.pose, &p.pose_cov, rng);
                         p.pose_cov = Matrix3::zeros();

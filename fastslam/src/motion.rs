@@ -35,6 +35,24 @@ pub trait MotionModel {
         }
     }
 
+    /// FastSLAM 2.0's prediction of many poses under the same control `u`: each pose moved to
+    /// its noise-free successor and its covariance `P` to `F P Fᵀ + Q` (`F` the
+    /// [`jacobian_pose`](Self::jacobian_pose) and `Q` the [`process_noise`](Self::process_noise)
+    /// at the pose before the move). Models override it to compute what depends on the control
+    /// alone once; the results are those of the three calls.
+    fn propagate_each<'a>(
+        &self,
+        items: impl Iterator<Item = (&'a mut Pose, &'a mut Matrix3<f64>)>,
+        u: &Self::Control,
+    ) {
+        for (pose, cov) in items {
+            let f = self.jacobian_pose(pose, u);
+            let q = self.process_noise(pose, u);
+            *cov = f * *cov * f.transpose() + q;
+            *pose = self.predict(pose, u);
+        }
+    }
+
     /// Jacobian of [`predict`](Self::predict) with respect to the pose, `∂h/∂s`.
     fn jacobian_pose(&self, pose: &Pose, u: &Self::Control) -> Matrix3<f64>;
 

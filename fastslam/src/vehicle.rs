@@ -346,27 +346,67 @@ impl Ackermann {
         }
     }
 
-    fn jacobian_control(&self, pose: &Pose, u: &SteerControl) -> Matrix3x2<f64> {
-        let (ev, es) = (1e-6 * (1.0 + u.v.abs()), 1e-7);
-        let at = |v: f64, steer: f64| {
-            self.raw_predict(pose, &SteerControl { v, steer, dt: u.dt })
-                .to_vector()
-        };
-        let dv = (at(u.v + ev, u.steer) - at(u.v - ev, u.steer)) / (2.0 * ev);
-        let ds = (at(u.v, u.steer + es) - at(u.v, u.steer - es)) / (2.0 * es);
+    /// The speed `v_c` and heading rate per unit time `k` of speed `v` and steering `steer`.
+    fn rates(&self, v: f64, steer: f64) -> (f64, f64) {
+        let tan_a = steer.tan();
+        let vc = v / (1.0 - tan_a * self.h / self.l);
+        (vc, vc / self.l * tan_a)
+    }
+
+    /// The rates of `u` and of the four controls that `jacobian_control` differentiates by.
+    fn step_rates(&self, u: &SteerControl) -> [(f64, f64); 5] {
+        let (ev, es) = Self::control_steps(u);
+        [
+            self.rates(u.v, u.steer),
+            self.rates(u.v + ev, u.steer),
+            self.rates(u.v - ev, u.steer),
+            self.rates(u.v, u.steer + es),
+            self.rates(u.v, u.steer - es),
+        ]
+    }
+
+    /// The finite-difference steps of speed and steering.
+    fn control_steps(u: &SteerControl) -> (f64, f64) {
+        (1e-6 * (1.0 + u.v.abs()), 1e-7)
+    }
+
+    /// `∂h/∂u` by central differences, from [`step_rates`](Self::step_rates) and the heading's
+    /// sine and cosine.
+    fn jacobian_control_with(
+        &self,
+        pose: &Pose,
+        sc: (f64, f64),
+        r: &[(f64, f64); 5],
+        u: &SteerControl,
+    ) -> Matrix3x2<f64> {
+        let (ev, es) = Self::control_steps(u);
+        let at = |rate| self.raw_with(pose, sc, rate, u.dt).to_vector();
+        let dv = (at(r[1]) - at(r[2])) / (2.0 * ev);
+        let ds = (at(r[3]) - at(r[4])) / (2.0 * es);
         Matrix3x2::from_columns(&[dv, ds])
     }
 
-    /// The successor without heading wrapping (smooth for finite differences).
-    fn raw_predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
-        let tan_a = u.steer.tan();
-        let vc = u.v / (1.0 - tan_a * self.h / self.l);
-        let (s, c) = pose.theta.sin_cos();
-        let k = vc / self.l * tan_a;
+    /// The successor without heading wrapping (smooth for finite differences), given the
+    /// heading's sine and cosine and the control's [`rates`](Self::rates).
+    fn raw_with(&self, pose: &Pose, (s, c): (f64, f64), (vc, k): (f64, f64), dt: f64) -> Pose {
         Pose::new(
-            pose.x + u.dt * (vc * c - k * (self.a * s + self.b * c)),
-            pose.y + u.dt * (vc * s + k * (self.a * c - self.b * s)),
-            pose.theta + u.dt * k,
+            pose.x + dt * (vc * c - k * (self.a * s + self.b * c)),
+            pose.y + dt * (vc * s + k * (self.a * c - self.b * s)),
+            pose.theta + dt * k,
+        )
+    }
+
+    fn jacobian_pose_with(&self, (s, c): (f64, f64), (vc, k): (f64, f64), dt: f64) -> Matrix3<f64> {
+        Matrix3::new(
+            1.0,
+            0.0,
+            dt * (-vc * s - k * (self.a * c - self.b * s)),
+            0.0,
+            1.0,
+            dt * (vc * c + k * (-self.a * s - self.b * c)),
+            0.0,
+            0.0,
+            1.0,
         )
     }
 }
@@ -375,7 +415,7 @@ impl MotionModel for Ackermann {
     type Control = SteerControl;
 
     fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
-        let mut p = self.raw_predict(pose, u);
+        let mut p = self.raw_with(pose, pose.theta.sin_cos(), self.rates(u.v, u.steer), u.dt);
         p.theta = wrap_angle(p.theta);
         p
     }
@@ -397,24 +437,28 @@ impl MotionModel for Ackermann {
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
-        let tan_a = u.steer.tan();
-        let vc = u.v / (1.0 - tan_a * self.h / self.l);
-        let (s, c) = pose.theta.sin_cos();
-        let k = vc / self.l * tan_a;
-        Matrix3::new(
-            1.0,
-            0.0,
-            u.dt * (-vc * s - k * (self.a * c - self.b * s)),
-            0.0,
-            1.0,
-            u.dt * (vc * c + k * (-self.a * s - self.b * c)),
-            0.0,
-            0.0,
-            1.0,
-        )
+        self.jacobian_pose_with(pose.theta.sin_cos(), self.rates(u.v, u.steer), u.dt)
     }
 
     fn process_noise(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
-        map_control_noise(&self.jacobian_control(pose, u), &self.noise.covariance(u))
+        let jc = self.jacobian_control_with(pose, pose.theta.sin_cos(), &self.step_rates(u), u);
+        map_control_noise(&jc, &self.noise.covariance(u))
+    }
+
+    fn propagate_each<'a>(
+        &self,
+        items: impl Iterator<Item = (&'a mut Pose, &'a mut Matrix3<f64>)>,
+        u: &SteerControl,
+    ) {
+        let (rates, m) = (self.step_rates(u), self.noise.covariance(u));
+        for (pose, cov) in items {
+            let sc = pose.theta.sin_cos();
+            let f = self.jacobian_pose_with(sc, rates[0], u.dt);
+            let q = map_control_noise(&self.jacobian_control_with(pose, sc, &rates, u), &m);
+            *cov = f * *cov * f.transpose() + q;
+            let mut p = self.raw_with(pose, sc, rates[0], u.dt);
+            p.theta = wrap_angle(p.theta);
+            *pose = p;
+        }
     }
 }

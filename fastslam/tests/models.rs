@@ -52,6 +52,19 @@ fn check<M: MotionModel>(name: &str, model: &M, pose: Pose, u: &M::Control) {
     let mut batch = starts.clone();
     model.sample_each(batch.iter_mut(), u, &mut StdRng::seed_from_u64(7));
     assert_eq!(batch, one_by_one, "{name}: sample_each against sample");
+    // `propagate_each` gives what predict, jacobian_pose and process_noise give pose by pose.
+    let cov0 = Matrix3::identity() * 0.01;
+    let mut items: Vec<(Pose, Matrix3<f64>)> = starts.iter().map(|p| (*p, cov0)).collect();
+    model.propagate_each(items.iter_mut().map(|(p, c)| (p, c)), u);
+    for (s, (p, c)) in starts.iter().zip(&items) {
+        let f = model.jacobian_pose(s, u);
+        let want = f * cov0 * f.transpose() + model.process_noise(s, u);
+        assert_eq!(
+            (*p, *c),
+            (model.predict(s, u), want),
+            "{name}: propagate_each"
+        );
+    }
 }
 
 #[test]
