@@ -157,6 +157,39 @@ fn known_association_recovers_a_square_path_that_dead_reckoning_loses() {
     check_paths_png(&out.join("paths.png"));
 }
 
+/// The single-seed test above is one draw: over filter seeds, 50 particles of FastSLAM 1.0 end
+/// anywhere from 0.14 to 1.0 m on squares like this one (measured over data seeds 4..6 and
+/// filter seeds 1..8), and the landmarks of the worse runs sit beyond the matching radius. What
+/// holds at every seed is checked here: each run stays under a quarter of dead reckoning's
+/// error, and the median run under 0.4 m.
+#[test]
+fn known_association_beats_dead_reckoning_at_every_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    write_square(dir.path(), 4);
+    let mut rmse = Vec::new();
+    for seed in 1..=6 {
+        let mut args: Vec<String> = ["dataset", "csv", "--particles", "50", "--json"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        args.extend(files(dir.path()));
+        args.extend(["--sigma-range", "0.3", "--seed"].map(String::from));
+        args.push(seed.to_string());
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, v, err) = khepera(&args);
+        assert!(ok, "{err}");
+        let (slam, dr) = (
+            num(&v, "pose_rmse_m"),
+            num(&v, "dead_reckoning_pose_rmse_m"),
+        );
+        assert!(slam < dr / 4.0, "seed {seed}: {slam} m against {dr} m");
+        rmse.push(slam);
+    }
+    rmse.sort_by(f64::total_cmp);
+    let median = (rmse[2] + rmse[3]) / 2.0;
+    assert!(median < 0.4, "median {median} m of {rmse:?}");
+}
+
 /// Looks at `paths.png` (`khepera::plot`, 1400 × 800): the truth (black), dead reckoning
 /// (orange) and estimate (blue) are drawn on the map (the left 775 px), again in the legend at the
 /// top right, outside the data, and as the error chart's lines under it (dead reckoning and
