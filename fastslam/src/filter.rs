@@ -4,15 +4,17 @@ use nalgebra::{Matrix2, Matrix3, Vector2};
 use rand::Rng;
 
 use super::adjust::check_sensor;
-use super::association::{self, existence, joint, sample, Context, Decision, Plan, Scored};
+use super::association::{self, existence, joint, sample, Context, Plan, Scored};
 use super::config::{Algorithm, Association, Config};
 use super::geometry::{sample_gaussian3, wrap_angle};
-use super::map::{Landmark, LandmarkMap};
+use super::map::LandmarkMap;
 use super::measurement::{Observation, RangeBearing};
 use super::motion::MotionModel;
 use super::pose::Pose;
 use super::resample::{effective_sample_size, systematic_into, ResampleMode};
 use super::FastSlamError;
+
+mod particle_update;
 
 /// One particle: a pose hypothesis, its log-weight and its own (shared copy-on-write) map.
 #[derive(Debug, Clone)]
@@ -447,211 +449,12 @@ impl<M: MotionModel> FastSlam<M> {
             }
         }
     }
-
-    fn new_landmark(&self, pose: &Pose, o: &Observation) -> Option<Landmark> {
-        let mean = self.sensor.inverse(pose, &o.z);
-        let pred = self.sensor.predict(pose, &mean)?;
-        let g_inv = pred.h_m.try_inverse()?;
-        let cov = g_inv * o.covariance_or(&self.sensor.r) * g_inv.transpose();
-        Some(Landmark {
-            mean,
-            cov: symmetric(&cov),
-            count: 1,
-            observed: 1,
-        })
-    }
-
-    fn insert_new(&self, map: &mut LandmarkMap, pose: &Pose, o: &Observation) -> Option<usize> {
-        let lm = self.new_landmark(pose, o)?;
-        match (self.config.association, o.id) {
-            (Association::Known, Some(id)) => map.set(id, lm).then_some(id),
-            _ => Some(map.insert(lm)),
-        }
-    }
-
-    /// Standard EKF update of one landmark seen from a known pose.
-    fn ekf_update(&self, map: &mut LandmarkMap, id: usize, pose: &Pose, o: &Observation) {
-        let r = o.covariance_or(&self.sensor.r);
-        let sensor = self.sensor;
-        map.update(id, |lm| {
-            let Some(pred) = sensor.predict(pose, &lm.mean) else {
-                return;
-            };
-            let v = RangeBearing::innovation(&o.z, &pred.z);
-            let q = pred.h_m * lm.cov * pred.h_m.transpose() + r;
-            if let Some(q_inv) = q.try_inverse() {
-                ekf_apply(lm, &pred.h_m, &v, &q_inv);
-            }
-        });
-    }
-
-    fn log_p0(&self) -> f64 {
-        match self.config.association {
-            Association::Known => 0.0,
-            _ => self.config.new_landmark_likelihood.ln(),
-        }
-    }
-
-    fn update_fs1<R: Rng + ?Sized>(
-        &self,
-        p: &mut Particle,
-        obs: &[Observation],
-        rng: &mut R,
-        work: &mut Work,
-    ) {
-        let seen = &mut work.seen;
-        let zero = Matrix3::zeros();
-        if let Some(plan) = self.scan_plan(&p.map, &p.pose, &zero, obs, rng) {
-            p.log_weight += plan.log_weight;
-            for (o, d) in obs.iter().zip(plan.decisions) {
-                let id = match d {
-                    Decision::Existing(id) => {
-                        self.ekf_update(&mut p.map, id, &p.pose, o);
-                        Some(id)
-                    }
-                    Decision::New => self.insert_new(&mut p.map, &p.pose, o),
-                };
-                seen.extend(id);
-            }
-            return;
-        }
-        for o in obs {
-            if self.config.association == Association::Known {
-                self.update_known_fs1(p, o, seen);
-                continue;
-            }
-            match self.associate(&p.map, &p.pose, &zero, o) {
-                Match::Existing(c) => {
-                    // FastSLAM 1.0: the pose is fixed, so the association's prediction and
-                    // inverse innovation covariance are the EKF's.
-                    p.map
-                        .update(c.id, |lm| ekf_apply(lm, &c.pred.h_m, &c.v, &c.s_inv));
-                    p.log_weight += c.log_lik;
-                    seen.push(c.id);
-                }
-                Match::New => {
-                    if let Some(id) = self.insert_new(&mut p.map, &p.pose, o) {
-                        p.log_weight += self.log_p0();
-                        seen.push(id);
-                    }
-                }
-                Match::Skip => {}
-            }
-        }
-    }
-
-    /// FastSLAM 1.0 with known association, one observation: scores and updates the landmark
-    /// in one walk of the map (what [`associate`](Self::associate) and an EKF update after it
-    /// do in two), or adds it when new.
-    fn update_known_fs1(&self, p: &mut Particle, o: &Observation, seen: &mut Vec<usize>) {
-        let Some(id) = o.id else { return };
-        let (sensor, pose, r) = (&self.sensor, p.pose, o.covariance_or(&self.sensor.r));
-        let mut log_lik = None;
-        let present = p.map.update(id, |lm| {
-            let zero = Matrix3::zeros();
-            if let Some(c) = association::score(sensor, &pose, &zero, &r, &o.z, id, lm) {
-                ekf_apply(lm, &c.pred.h_m, &c.v, &c.s_inv);
-                log_lik = Some(c.log_lik);
-            }
-        });
-        if !present {
-            if let Some(id) = self.insert_new(&mut p.map, &p.pose, o) {
-                p.log_weight += self.log_p0();
-                seen.push(id);
-            }
-        } else if let Some(l) = log_lik {
-            p.log_weight += l;
-            seen.push(id);
-        }
-    }
-
-    fn update_fs2<R: Rng + ?Sized>(
-        &self,
-        p: &mut Particle,
-        obs: &[Observation],
-        rng: &mut R,
-        work: &mut Work,
-    ) {
-        let mut mean = p.pose;
-        let mut cov = p.pose_cov;
-        let Work {
-            seen, matched, new, ..
-        } = work;
-        matched.clear();
-        new.clear();
-        let mut proposal =
-            |mean: &mut Pose, cov: &mut Matrix3<f64>, c: &Scored, o: &Observation| {
-                (*mean, *cov) = association::condition(mean, cov, c);
-                matched.push((c.id, *o));
-            };
-        if let Some(plan) = self.scan_plan(&p.map, &mean, &cov, obs, rng) {
-            p.log_weight += plan.log_weight;
-            for (o, d) in obs.iter().zip(plan.decisions) {
-                match d {
-                    Decision::Existing(id) => {
-                        let r = o.covariance_or(&self.sensor.r);
-                        let c = p.map.get(id).and_then(|lm| {
-                            association::score(&self.sensor, &mean, &cov, &r, &o.z, id, lm)
-                        });
-                        if let Some(c) = c {
-                            proposal(&mut mean, &mut cov, &c, o);
-                        }
-                    }
-                    Decision::New => new.push(*o),
-                }
-            }
-        } else {
-            for o in obs {
-                match self.associate(&p.map, &mean, &cov, o) {
-                    Match::Existing(c) => {
-                        p.log_weight += c.log_lik;
-                        proposal(&mut mean, &mut cov, &c, o);
-                    }
-                    Match::New => {
-                        p.log_weight += self.log_p0();
-                        new.push(*o);
-                    }
-                    Match::Skip => {}
-                }
-            }
-        }
-        if obs.is_empty() {
-            // Nothing to condition on or to initialise: the proposal is the prior, so its
-            // sampling waits, and the next scan associates with the accumulated uncertainty.
-            return;
-        }
-        p.pose = sample_gaussian3(&mean, &cov, rng);
-        p.pose_cov = Matrix3::zeros();
-        for (id, o) in matched.iter() {
-            self.ekf_update(&mut p.map, *id, &p.pose, o);
-            seen.push(*id);
-        }
-        for o in new.iter() {
-            if let Some(id) = self.insert_new(&mut p.map, &p.pose, o) {
-                seen.push(id);
-            }
-        }
-    }
 }
 
 /// Whether the filter queries its maps by position: any association but the known one, and the
 /// existence rules' misses.
 fn spatial_queries(config: &Config) -> bool {
     config.association != Association::Known || config.confirm_after > 1 || config.negative_evidence
-}
-
-/// The EKF update of one landmark given the measurement Jacobian, innovation and inverse
-/// innovation covariance.
-fn ekf_apply(lm: &mut Landmark, h_m: &Matrix2<f64>, v: &Vector2<f64>, q_inv: &Matrix2<f64>) {
-    let k = lm.cov * h_m.transpose() * q_inv;
-    lm.mean += k * v;
-    lm.cov = symmetric(&((Matrix2::identity() - k * h_m) * lm.cov));
-    lm.count = lm.count.saturating_add(1);
-    lm.observed = lm.observed.saturating_add(1);
-}
-
-fn symmetric(m: &Matrix2<f64>) -> Matrix2<f64> {
-    (m + m.transpose()) * 0.5
 }
 
 #[cfg(test)]

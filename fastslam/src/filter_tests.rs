@@ -10,6 +10,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use rand::{rngs::StdRng, SeedableRng};
 
 use super::*;
+use crate::map::Landmark;
 use crate::{randn, DiffDrive, MotionModel, PoseIncrement, WheelTravel};
 
 const SR: f64 = 0.3;
