@@ -235,6 +235,21 @@ impl SteerNoise {
         }
     }
 
+    /// Moves every pose of `poses` to `predict`'s successor under its own control drawn around
+    /// `u` (the draws of [`draw`](Self::draw) in order, the stds computed once).
+    fn sample_each<'a, R: Rng + ?Sized>(
+        &self,
+        poses: impl Iterator<Item = &'a mut Pose>,
+        u: &SteerControl,
+        rng: &mut R,
+        predict: impl Fn(&Pose, &SteerControl) -> Pose,
+    ) {
+        let std = self.control_std(u);
+        for p in poses {
+            *p = predict(p, &SteerNoise::draw(u, std, rng));
+        }
+    }
+
     fn covariance(&self, u: &SteerControl) -> Matrix2<f64> {
         let (sv, sg) = self.control_std(u);
         Matrix2::new(sv * sv, 0.0, 0.0, sg * sg)
@@ -288,10 +303,8 @@ impl MotionModel for Bicycle {
         u: &SteerControl,
         rng: &mut R,
     ) {
-        let std = self.noise.control_std(u);
-        for p in poses {
-            *p = self.predict(p, &SteerNoise::draw(u, std, rng));
-        }
+        self.noise
+            .sample_each(poses, u, rng, |p, drawn| self.predict(p, drawn));
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
@@ -430,10 +443,8 @@ impl MotionModel for Ackermann {
         u: &SteerControl,
         rng: &mut R,
     ) {
-        let std = self.noise.control_std(u);
-        for p in poses {
-            *p = self.predict(p, &SteerNoise::draw(u, std, rng));
-        }
+        self.noise
+            .sample_each(poses, u, rng, |p, drawn| self.predict(p, drawn));
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
