@@ -107,25 +107,16 @@ fn files(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-#[test]
-fn known_association_recovers_a_square_path_that_dead_reckoning_loses() {
-    let dir = tempfile::tempdir().unwrap();
-    write_square(dir.path(), 4);
-    let out = dir.path().join("out");
-    let mut args: Vec<String> = [
-        "dataset",
-        "csv",
-        "--particles",
-        "50",
-        "--sigma-range",
-        "0.3",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.extend(files(dir.path()));
-    args.extend(["--sigma-bearing", "0.05", "--json", "--out"].map(String::from));
-    args.push(out.display().to_string());
+/// `khepera dataset csv --json` with 50 particles on the square in `dir`, with `extra` flags: the
+/// report, the pose RMSE and dead reckoning's, m.
+fn square_run(dir: &Path, extra: &[&str]) -> (serde_json::Value, f64, f64) {
+    let mut args: Vec<String> = ["dataset", "csv", "--particles", "50", "--json"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.extend(files(dir));
+    args.extend(["--sigma-range", "0.3", "--sigma-bearing", "0.05"].map(String::from));
+    args.extend(extra.iter().map(|s| s.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let (ok, v, err) = khepera(&args);
     assert!(ok, "{err}");
@@ -133,6 +124,16 @@ fn known_association_recovers_a_square_path_that_dead_reckoning_loses() {
         num(&v, "pose_rmse_m"),
         num(&v, "dead_reckoning_pose_rmse_m"),
     );
+    (v, slam, dr)
+}
+
+#[test]
+fn known_association_recovers_a_square_path_that_dead_reckoning_loses() {
+    let dir = tempfile::tempdir().unwrap();
+    write_square(dir.path(), 4);
+    let out = dir.path().join("out");
+    let out_arg = out.display().to_string();
+    let (v, slam, dr) = square_run(dir.path(), &["--out", &out_arg]);
     assert!(
         slam < 0.4 && dr > 10.0 * slam,
         "pose RMSE {slam} m, dead reckoning {dr} m: {v}"
@@ -168,20 +169,7 @@ fn known_association_beats_dead_reckoning_at_every_seed() {
     write_square(dir.path(), 4);
     let mut rmse = Vec::new();
     for seed in 1..=6 {
-        let mut args: Vec<String> = ["dataset", "csv", "--particles", "50", "--json"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        args.extend(files(dir.path()));
-        args.extend(["--sigma-range", "0.3", "--seed"].map(String::from));
-        args.push(seed.to_string());
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let (ok, v, err) = khepera(&args);
-        assert!(ok, "{err}");
-        let (slam, dr) = (
-            num(&v, "pose_rmse_m"),
-            num(&v, "dead_reckoning_pose_rmse_m"),
-        );
+        let (_, slam, dr) = square_run(dir.path(), &["--seed", &seed.to_string()]);
         assert!(slam < dr / 4.0, "seed {seed}: {slam} m against {dr} m");
         rmse.push(slam);
     }
