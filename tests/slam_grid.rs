@@ -52,6 +52,7 @@ fn the_demo_explores_the_walls_arena_with_grid_slam_and_saves_a_map_server_map()
         "map.png",
         "score.json",
         "estimate.png",
+        "truth.obstacles.json",
     ] {
         let listed = format!("{}", dir.path().join(file).display());
         assert!(

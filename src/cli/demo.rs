@@ -192,7 +192,9 @@ fn written_since(dir: &Path, since: std::time::SystemTime) -> Vec<PathBuf> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupt = interrupt_flag();
     let started = std::time::Instant::now();
-    let began = std::time::SystemTime::now();
+    // File times come from a coarser clock than SystemTime::now (a file written just after this
+    // line can carry an earlier time), hence the second's margin.
+    let began = std::time::SystemTime::now() - Duration::from_secs(1);
     let (world, settings) = resolve(&args);
     eprintln!(
         "khepera demo: the emulated robot on {world} (seed {}), {} SLAM on its pty ...",
