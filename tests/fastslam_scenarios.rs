@@ -80,54 +80,91 @@ fn bailey_error_bounds() {
     }
 }
 
+/// The median of `values`.
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    (values[(n - 1) / 2] + values[n / 2]) / 2.0
+}
+
 #[test]
 fn python_robotics_error_bounds() {
-    // (particles, algorithm, association, pose RMSE bound, landmark RMSE bound)
+    // The seed drives the simulation too, so each seed is another run of the scenario. Measured
+    // over seeds 1..10: FastSLAM 1.0 with 30 particles 0.27–2.36 m (7 of 10 under 1 m),
+    // FastSLAM 2.0 with 10 particles 0.25–2.29 m (8 of 10), dead reckoning 0.98–7.40 m. Bounds
+    // on the median of seeds 1..10 (each seed alone is one draw).
+    // (particles, algorithm, pose RMSE bound, landmark RMSE bound)
     let cases = [
-        (30, Algorithm::FastSlam1, Association::Known, 1.0, 1.0),
-        (10, Algorithm::FastSlam2, Association::Known, 1.0, 1.0),
+        (30, Algorithm::FastSlam1, 1.0, 1.0),
+        (10, Algorithm::FastSlam2, 1.0, 1.0),
     ];
-    for (m, alg, assoc, pose_max, lm_max) in cases {
-        let t = python_robotics::run(&opts(m, alg, assoc, 2)).unwrap();
-        let r = &t.report;
-        assert!(
-            r.pose_rmse_m < pose_max && r.landmark_rmse_m < lm_max,
-            "{alg:?}/{assoc:?}: {r:?}"
+    for (m, alg, pose_max, lm_max) in cases {
+        let reports: Vec<_> = (1..=10)
+            .map(|seed| {
+                python_robotics::run(&opts(m, alg, Association::Known, seed))
+                    .unwrap()
+                    .report
+            })
+            .collect();
+        let pose = median(reports.iter().map(|r| r.pose_rmse_m).collect());
+        let lm = median(reports.iter().map(|r| r.landmark_rmse_m).collect());
+        let ratio = median(
+            reports
+                .iter()
+                .map(|r| r.pose_rmse_m / r.dead_reckoning_rmse_m)
+                .collect(),
         );
-        assert_eq!(r.landmarks, 8);
+        assert!(
+            pose < pose_max && lm < lm_max && ratio < 0.5,
+            "{alg:?}: median pose {pose} m, landmarks {lm} m, ratio {ratio}: {reports:?}"
+        );
+        assert!(reports.iter().all(|r| r.landmarks == 8), "{reports:?}");
     }
 }
 
 #[test]
 fn indoor_loop_closure_after_the_landmark_free_corridor() {
-    // FastSLAM 2.0, 20 particles, seed 1 (measured: known 0.23 m, ml 0.24 m with no false
-    // landmark, ml-greedy 3.1 m with 13 false ones, a duplicated room).
-    let run = |association| {
+    // FastSLAM 2.0, 20 particles, seeds 1..8 (measured: known 0.23–1.05 m against dead
+    // reckoning's 3.4–4.4 m; ml within 3 % of known with no false landmark on 6 seeds, 4 false on
+    // seed 5, a lost loop on seed 6 (3.0 m, 14 false); ml-greedy 2.8–3.4 m with 12–17 false
+    // landmarks, a duplicated room, on 7 seeds, and on seed 5 as good as ml). Bounds on all
+    // seeds where they held at every seed, on 6 of 8 (or the medians) where one seed broke them.
+    let run = |association, seed| {
         let opts = FilterOptions {
             resample: ResampleMode::EffectiveBelow(0.5),
-            ..opts(20, Algorithm::FastSlam2, association, 1)
+            ..opts(20, Algorithm::FastSlam2, association, seed)
         };
         indoor::run(&opts).unwrap().report
     };
-    let known = run(Association::Known);
-    let ml = run(Association::MaximumLikelihood);
-    let greedy = run(Association::GreedyMaximumLikelihood);
+    let (mut ml_close, mut greedy_duplicates) = (0, 0);
+    let (mut ml_rmse, mut greedy_rmse) = (Vec::new(), Vec::new());
+    for seed in 1..=8 {
+        let known = run(Association::Known, seed);
+        let ml = run(Association::MaximumLikelihood, seed);
+        let greedy = run(Association::GreedyMaximumLikelihood, seed);
+        assert!(
+            known.pose_rmse_m < 0.5 * known.dead_reckoning_rmse_m,
+            "seed {seed}: {known:?}"
+        );
+        assert_eq!(ml.landmarks_found, 15, "seed {seed}: {ml:?}");
+        if ml.pose_rmse_m <= 1.3 * known.pose_rmse_m && ml.false_landmarks <= 1 {
+            ml_close += 1;
+        }
+        // The report's filter associates at one pose per particle after the corridor: it maps
+        // the room a second time.
+        if greedy.false_landmarks >= 5 {
+            greedy_duplicates += 1;
+        }
+        ml_rmse.push(ml.pose_rmse_m);
+        greedy_rmse.push(greedy.pose_rmse_m);
+    }
+    assert!(ml_close >= 6, "ml near known on {ml_close} of 8 seeds");
     assert!(
-        known.pose_rmse_m < 0.5 * known.dead_reckoning_rmse_m,
-        "{known:?}"
+        greedy_duplicates >= 6,
+        "ml-greedy duplicated the room on {greedy_duplicates} of 8 seeds"
     );
-    assert!(
-        ml.pose_rmse_m <= 1.3 * known.pose_rmse_m,
-        "{ml:?} vs {known:?}"
-    );
-    assert!(
-        ml.false_landmarks <= 1 && ml.landmarks_found == 15,
-        "{ml:?}"
-    );
-    // The report's filter associates at one pose per particle after the corridor: it maps the
-    // room a second time.
-    assert!(greedy.false_landmarks >= 5, "{greedy:?}");
-    assert!(greedy.pose_rmse_m > 2.0 * ml.pose_rmse_m, "{greedy:?}");
+    let (ml, greedy) = (median(ml_rmse), median(greedy_rmse));
+    assert!(greedy > 2.0 * ml, "median ml-greedy {greedy} m, ml {ml} m");
 }
 
 #[test]
