@@ -96,16 +96,31 @@ pub const IR_DIRECTION_DEG: [f64; IR_SENSORS] =
 /// How far outside the body's circle the IR sensors sit, mm (KiKS).
 pub const IR_OUTSIDE_BODY_MM: f64 = 1.0;
 
-/// IR sensor `i`'s mount on a round body of `body_diameter_mm`, in the robot frame (x forward,
-/// y left): `(x mm, y mm, pointing direction rad)`.
-pub fn ir_mount(i: usize, body_diameter_mm: f64) -> (f64, f64, f64) {
+/// One IR sensor's mounting in the robot frame (x forward, y left).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IrMount {
+    /// Forward of the wheel axle's centre, mm.
+    pub x: f64,
+    /// Left of it, mm.
+    pub y: f64,
+    /// Pointing direction, rad, counter-clockwise from forward.
+    pub direction: f64,
+}
+
+/// IR sensor `i`'s mount on a round body of `body_diameter_mm`.
+pub fn ir_mount(i: usize, body_diameter_mm: f64) -> IrMount {
     let radius = body_diameter_mm / 2.0 + IR_OUTSIDE_BODY_MM;
     let placement = IR_PLACEMENT_DEG[i].to_radians();
-    (
-        radius * placement.cos(),
-        radius * placement.sin(),
-        IR_DIRECTION_DEG[i].to_radians(),
-    )
+    IrMount {
+        x: radius * placement.cos(),
+        y: radius * placement.sin(),
+        direction: IR_DIRECTION_DEG[i].to_radians(),
+    }
+}
+
+/// The eight IR sensors' mounts on a round body of `body_diameter_mm`, in the `N`/`O` order.
+pub fn ir_mounts(body_diameter_mm: f64) -> [IrMount; IR_SENSORS] {
+    std::array::from_fn(|i| ir_mount(i, body_diameter_mm))
 }
 
 /// What an `N` proximity reading means physically: the white-paper response, (distance mm,
@@ -202,12 +217,14 @@ mod tests {
 
     #[test]
     fn ir_mounts_sit_one_mm_outside_the_body() {
-        for (i, degrees) in IR_DIRECTION_DEG.iter().enumerate() {
-            let (x, y, direction) = ir_mount(i, 70.0);
-            assert!(close(x.hypot(y), 36.0), "sensor {i}");
-            assert!(close(direction, degrees.to_radians()));
+        for (i, (mount, degrees)) in ir_mounts(70.0).iter().zip(IR_DIRECTION_DEG).enumerate() {
+            assert!(close(mount.x.hypot(mount.y), 36.0), "sensor {i}");
+            assert!(close(mount.direction, degrees.to_radians()));
         }
-        let (x, y, _) = ir_mount(2, 70.0);
-        assert!(x > 0.0 && y > 0.0, "sensor 2 is front left");
+        let front_left = ir_mount(2, 70.0);
+        assert!(
+            front_left.x > 0.0 && front_left.y > 0.0,
+            "sensor 2 is front left"
+        );
     }
 }

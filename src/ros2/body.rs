@@ -24,8 +24,8 @@ pub const WHEEL_JOINTS: [&str; 2] = ["left_wheel_joint", "right_wheel_joint"];
 
 /// Where sensor `i` sits in `base_link`: `(x, y, yaw)`, m and rad.
 pub fn sensor_pose(i: usize) -> (f64, f64, f64) {
-    let (x, y, yaw) = ir_mount(i % SENSORS, RobotUnits::KHEPERA_II.body_diameter_mm);
-    (x / 1000.0, y / 1000.0, yaw)
+    let mount = ir_mount(i % SENSORS, RobotUnits::KHEPERA_II.body_diameter_mm);
+    (mount.x / 1000.0, mount.y / 1000.0, mount.direction)
 }
 
 /// Wheel angle, rad, from encoder pulses.

@@ -342,6 +342,16 @@ mod tests {
             .collect()
     }
 
+    /// The rangefinder of the filter tests: 150 mm, σ 4 mm, 5 % random readings.
+    fn test_rangefinder() -> Rangefinder {
+        Rangefinder {
+            max_range: 150.0,
+            sigma: 4.0,
+            random: 0.05,
+            log_odds: LogOdds::default(),
+        }
+    }
+
     #[test]
     fn a_biased_odometry_is_corrected_by_the_map() {
         let motion = DiffDrive {
@@ -349,12 +359,7 @@ mod tests {
             noise_per_mm: 0.05,
             noise_floor_mm: 0.2,
         };
-        let sensor = Rangefinder {
-            max_range: 150.0,
-            sigma: 4.0,
-            random: 0.05,
-            log_odds: LogOdds::default(),
-        };
+        let sensor = test_rangefinder();
         let config = GridConfig {
             particles: 60,
             resample: ResampleMode::EffectiveBelow(0.5),
@@ -435,12 +440,7 @@ mod tests {
             noise_per_mm: 0.03,
             noise_floor_mm: 0.1,
         };
-        let sensor = Rangefinder {
-            max_range: 150.0,
-            sigma: 4.0,
-            random: 0.05,
-            log_odds: LogOdds::default(),
-        };
+        let sensor = test_rangefinder();
         let distinct = |walk: f64| {
             let config = GridConfig {
                 particles: 40,

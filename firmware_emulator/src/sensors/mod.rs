@@ -20,22 +20,14 @@ pub use ambient::AmbientParams;
 pub use proximity::ProximityParams;
 pub use response::{ambient_curve, proximity_curve};
 
-use khepera_protocol::units::ir_mount;
+use khepera_protocol::units::ir_mounts;
 use rand::rngs::StdRng;
 
 use crate::pose::Pose;
 use crate::world::{Light, Surroundings, World};
 
-/// One sensor's mounting in the robot frame (x forward, y left), mm and radians.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mount {
-    /// Forward offset from the wheel axle centre.
-    pub x: f64,
-    /// Leftward offset.
-    pub y: f64,
-    /// Pointing direction.
-    pub direction: f64,
-}
+/// One sensor's mounting in the robot frame (the protocol crate's, shared with every side).
+pub use khepera_protocol::units::IrMount as Mount;
 
 /// The sensor array: mounts and both models.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,10 +49,7 @@ impl Default for Sensors {
 impl Sensors {
     /// Sensors on the circle of a body of `diameter` mm (1 mm outside it, as KiKS; spec 4.2).
     pub fn for_body(diameter: f64) -> Sensors {
-        let mounts = std::array::from_fn(|i| {
-            let (x, y, direction) = ir_mount(i, diameter);
-            Mount { x, y, direction }
-        });
+        let mounts = ir_mounts(diameter);
         Sensors {
             mounts,
             proximity: ProximityParams::default(),

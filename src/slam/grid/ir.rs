@@ -27,7 +27,7 @@
 
 use crate::fastslam::grid::{to_world, update_ray, GridSensor, LogOdds, OccupancyGrid};
 use crate::fastslam::Pose;
-use khepera_protocol::units::ir_mount;
+use khepera_protocol::units::ir_mounts;
 
 use crate::slam::sensor::{AveragedReading, SENSORS};
 
@@ -37,16 +37,8 @@ pub use khepera_protocol::units::{
     proximity_distance_for as distance_for, proximity_signal_at as signal_at,
 };
 
-/// One sensor's mounting in the robot frame: position (mm) and direction (rad).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mount {
-    /// Forward of the wheel axle's centre, mm.
-    pub x: f64,
-    /// Left of it, mm.
-    pub y: f64,
-    /// Pointing direction, rad, counter-clockwise from forward.
-    pub direction: f64,
-}
+/// One sensor's mounting in the robot frame (the protocol crate's, shared with every side).
+pub use khepera_protocol::units::IrMount as Mount;
 
 /// The eight IR sensors as a grid-SLAM sensor.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,10 +86,7 @@ impl IrBeams {
     /// The sensors on the circle of a body of `diameter` mm (1 mm outside it, as KiKS), with the
     /// emulator's cone (7 rays over ±60°) and residual (30).
     pub fn for_body(diameter: f64) -> IrBeams {
-        let mounts = std::array::from_fn(|i| {
-            let (x, y, direction) = ir_mount(i, diameter);
-            Mount { x, y, direction }
-        });
+        let mounts = ir_mounts(diameter);
         IrBeams {
             mounts,
             rays: 7,
