@@ -82,10 +82,11 @@ struct Scratch {
 struct Work {
     /// The landmarks the scan observed.
     seen: Vec<usize>,
-    /// FastSLAM 2.0: the pairings, applied once the pose is sampled.
-    matched: Vec<(usize, Observation)>,
-    /// FastSLAM 2.0: the observations of new landmarks.
-    new: Vec<Observation>,
+    /// FastSLAM 2.0: the pairings (landmark, observation's index), applied once the pose is
+    /// sampled.
+    matched: Vec<(usize, usize)>,
+    /// FastSLAM 2.0: the indices of the observations of new landmarks.
+    new: Vec<usize>,
     /// The scan's misses: landmark and whether it was tentative.
     missed: Vec<(usize, bool)>,
 }
@@ -379,6 +380,7 @@ impl<M: MotionModel> FastSlam<M> {
     /// Finds the correspondence of `o` in `p`'s map with the pose at `mean` and pose covariance
     /// `pose_cov` (zero for FastSLAM 1.0), one observation at a time: known, or the report's
     /// greedy maximum likelihood.
+    #[inline(always)]
     fn associate(
         &self,
         map: &LandmarkMap,

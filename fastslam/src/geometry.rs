@@ -1,6 +1,6 @@
 //! Poses, angles and the small Gaussian helpers shared by the filter.
 
-use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2, Vector3};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
@@ -47,6 +47,63 @@ pub fn gaussian_log_pdf2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
     let inv = s.try_inverse()?;
     let d2 = (v.transpose() * inv * v)[(0, 0)];
     Some(-0.5 * d2 - (std::f64::consts::TAU).ln() - 0.5 * det.ln())
+}
+
+/// `H·Σ` and `H·Σ·Hᵀ` of a 2×2 `h` and a symmetric 2×2 `sigma` (its upper triangle read); the
+/// second is exactly symmetric.
+pub(crate) fn sandwich2(h: &Matrix2<f64>, sigma: &Matrix2<f64>) -> (Matrix2<f64>, Matrix2<f64>) {
+    let (s00, s01, s11) = (sigma[(0, 0)], sigma[(0, 1)], sigma[(1, 1)]);
+    let (h00, h01, h10, h11) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
+    let b = Matrix2::new(
+        h00 * s00 + h01 * s01,
+        h00 * s01 + h01 * s11,
+        h10 * s00 + h11 * s01,
+        h10 * s01 + h11 * s11,
+    );
+    let c01 = b[(0, 0)] * h10 + b[(0, 1)] * h11;
+    let c = Matrix2::new(
+        b[(0, 0)] * h00 + b[(0, 1)] * h01,
+        c01,
+        c01,
+        b[(1, 0)] * h10 + b[(1, 1)] * h11,
+    );
+    (b, c)
+}
+
+/// `H·P` and `H·P·Hᵀ` of a 2×3 `h` and a symmetric 3×3 `p` (its upper triangle read); the second
+/// is exactly symmetric.
+pub(crate) fn sandwich23(h: &Matrix2x3<f64>, p: &Matrix3<f64>) -> (Matrix2x3<f64>, Matrix2<f64>) {
+    let sym = |i: usize, j: usize| p[(i.min(j), i.max(j))];
+    let mut hp = Matrix2x3::zeros();
+    for i in 0..2 {
+        for j in 0..3 {
+            hp[(i, j)] = h[(i, 0)] * sym(0, j) + h[(i, 1)] * sym(1, j) + h[(i, 2)] * sym(2, j);
+        }
+    }
+    let dot = |i: usize, j: usize| {
+        hp[(i, 0)] * h[(j, 0)] + hp[(i, 1)] * h[(j, 1)] + hp[(i, 2)] * h[(j, 2)]
+    };
+    let c01 = dot(0, 1);
+    (hp, Matrix2::new(dot(0, 0), c01, c01, dot(1, 1)))
+}
+
+/// The inverse and the determinant of a symmetric 2×2 `s` (its upper triangle read) in closed
+/// form; `None` unless the determinant is positive and finite.
+pub(crate) fn inverse_sym2(s: &Matrix2<f64>) -> Option<(Matrix2<f64>, f64)> {
+    let (a, b, d) = (s[(0, 0)], s[(0, 1)], s[(1, 1)]);
+    let det = a * d - b * b;
+    if !(det > 0.0 && det.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let off = -b * inv;
+    Some((Matrix2::new(d * inv, off, off, a * inv), det))
+}
+
+/// `vᵀ·S·v` of a symmetric 2×2 `s` (its upper triangle read).
+pub(crate) fn quadratic_form2(v: &Vector2<f64>, s: &Matrix2<f64>) -> f64 {
+    let (a, b, d) = (s[(0, 0)], s[(0, 1)], s[(1, 1)]);
+    v.x * (a * v.x + b * v.y) + v.y * (b * v.x + d * v.y)
 }
 
 /// A draw from `N(mean, cov)` in 3-D. A covariance that is only positive semi-definite (e.g. zero
@@ -119,6 +176,29 @@ mod tests {
         assert!((log_sum_exp(&xs) - naive).abs() < 1e-12);
         assert!((log_sum_exp(&[-1000.0, -1000.0]) - (-1000.0 + 2f64.ln())).abs() < 1e-9);
         assert_eq!(log_sum_exp(&[]), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn closed_forms_match_the_general_products() {
+        let h = Matrix2::new(0.6, 0.8, -0.032, 0.024);
+        let sigma = Matrix2::new(0.5, 0.1, 0.1, 0.3);
+        let (b, c) = sandwich2(&h, &sigma);
+        assert!((b - h * sigma).norm() < 1e-12);
+        assert!((c - h * sigma * h.transpose()).norm() < 1e-12);
+        assert_eq!(c[(0, 1)], c[(1, 0)]);
+        let hs = Matrix2x3::new(-0.6, -0.8, 0.0, 0.032, -0.024, -1.0);
+        let p = Matrix3::new(0.2, 0.01, 0.02, 0.01, 0.3, -0.03, 0.02, -0.03, 0.1);
+        let (a, d) = sandwich23(&hs, &p);
+        assert!((a - hs * p).norm() < 1e-12);
+        assert!((d - hs * p * hs.transpose()).norm() < 1e-12);
+        assert_eq!(d[(0, 1)], d[(1, 0)]);
+        let (inv, det) = inverse_sym2(&sigma).unwrap();
+        assert!((inv - sigma.try_inverse().unwrap()).norm() < 1e-12);
+        assert!((det - sigma.determinant()).abs() < 1e-15);
+        let v = Vector2::new(0.7, -0.2);
+        assert!((quadratic_form2(&v, &inv) - (v.transpose() * inv * v)[(0, 0)]).abs() < 1e-12);
+        assert!(inverse_sym2(&Matrix2::new(1.0, 2.0, 2.0, 1.0)).is_none());
+        assert!(inverse_sym2(&Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)).is_none());
     }
 
     #[test]

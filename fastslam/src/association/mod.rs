@@ -17,11 +17,11 @@
 //! and covariance are updated by each, as the proposal is), so the joint likelihood and the joint
 //! Mahalanobis distance include the correlation through the pose.
 
-use nalgebra::{Matrix2, Matrix3, Vector2};
+use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2};
 
-use super::geometry::wrap_angle;
+use super::geometry::{inverse_sym2, quadratic_form2, sandwich2, sandwich23, wrap_angle};
 use super::map::{Landmark, LandmarkMap};
-use super::measurement::{Prediction, RangeBearing};
+use super::measurement::RangeBearing;
 use super::pose::Pose;
 
 pub(crate) mod existence;
@@ -37,12 +37,15 @@ pub(crate) struct Scored {
     pub d2: f64,
     /// Log-likelihood of the observation under this landmark.
     pub log_lik: f64,
-    /// The prediction and its Jacobians.
-    pub pred: Prediction,
     /// The innovation.
     pub v: Vector2<f64>,
     /// The inverse innovation covariance.
     pub s_inv: Matrix2<f64>,
+    /// `H_m·Σ`: the landmark Jacobian times the landmark's covariance (its EKF update's factor).
+    pub hm_cov: Matrix2<f64>,
+    /// `H_s·P`: the pose Jacobian times the pose covariance (zero without one; the proposal's
+    /// factor).
+    pub hs_cov: Matrix2x3<f64>,
 }
 
 /// What one observation was assigned to.
@@ -82,6 +85,8 @@ pub(crate) struct Context<'a> {
 
 /// Scores landmark `lm` as the source of `z` (covariance `r`) seen from `mean` with pose
 /// covariance `pose_cov`; `None` when the prediction or the innovation covariance is degenerate.
+/// The covariances are symmetric; their upper triangles are read.
+#[inline(always)]
 pub(crate) fn score(
     sensor: &RangeBearing,
     mean: &Pose,
@@ -93,26 +98,27 @@ pub(crate) fn score(
 ) -> Option<Scored> {
     let pred = sensor.predict(mean, &lm.mean)?;
     let v = RangeBearing::innovation(z, &pred.z);
+    let (hm_cov, s_map) = sandwich2(&pred.h_m, &lm.cov);
+    let mut s = s_map + r;
     // FastSLAM 1.0 (and a freshly sampled 2.0 pose) has no pose covariance: skip its product.
-    let s = if pose_cov.iter().all(|&c| c == 0.0) {
-        pred.h_m * lm.cov * pred.h_m.transpose() + r
+    let hs_cov = if pose_cov.iter().all(|&c| c == 0.0) {
+        Matrix2x3::zeros()
     } else {
-        pred.h_s * pose_cov * pred.h_s.transpose() + pred.h_m * lm.cov * pred.h_m.transpose() + r
+        let (hs_cov, s_pose) = sandwich23(&pred.h_s, pose_cov);
+        s += s_pose;
+        hs_cov
     };
-    let det = s.determinant();
-    if det.is_nan() || det <= 0.0 || !det.is_finite() {
-        return None;
-    }
-    let s_inv = s.try_inverse()?;
-    let d2 = (v.transpose() * s_inv * v)[(0, 0)];
+    let (s_inv, det) = inverse_sym2(&s)?;
+    let d2 = quadratic_form2(&v, &s_inv);
     let log_lik = -0.5 * d2 - std::f64::consts::TAU.ln() - 0.5 * det.ln();
     Some(Scored {
         id,
         d2,
         log_lik,
-        pred,
         v,
         s_inv,
+        hm_cov,
+        hs_cov,
     })
 }
 
@@ -159,13 +165,31 @@ pub(crate) fn greedy(cx: &Context<'_>, r: &Matrix2<f64>, z: &Vector2<f64>) -> Op
 }
 
 /// The Kalman step of the pose by one pairing (FastSLAM 2.0's proposal): the new mean and
-/// covariance. A zero covariance (FastSLAM 1.0) is returned unchanged.
+/// covariance, `c` scored at `mean` and `cov`. With `A = H_s·P` the gain is `K = Aᵀ·S⁻¹` and the
+/// covariance `P − K·A`, exactly symmetric. A zero covariance (FastSLAM 1.0) is returned
+/// unchanged.
+#[inline(always)]
 pub(crate) fn condition(mean: &Pose, cov: &Matrix3<f64>, c: &Scored) -> (Pose, Matrix3<f64>) {
-    let k = cov * c.pred.h_s.transpose() * c.s_inv;
-    let mut m = *mean + k * c.v;
+    let (a, si) = (&c.hs_cov, &c.s_inv);
+    let gain = |i: usize| {
+        (
+            a[(0, i)] * si[(0, 0)] + a[(1, i)] * si[(0, 1)],
+            a[(0, i)] * si[(0, 1)] + a[(1, i)] * si[(1, 1)],
+        )
+    };
+    let k = [gain(0), gain(1), gain(2)];
+    let step = |i: usize| k[i].0 * c.v.x + k[i].1 * c.v.y;
+    let mut m = Pose::new(mean.x + step(0), mean.y + step(1), mean.theta + step(2));
     m.theta = wrap_angle(m.theta);
-    let p = (Matrix3::identity() - k * c.pred.h_s) * cov;
-    (m, (p + p.transpose()) * 0.5)
+    let mut p = Matrix3::zeros();
+    for i in 0..3 {
+        for j in i..3 {
+            let x = cov[(i, j)] - (k[i].0 * a[(0, j)] + k[i].1 * a[(1, j)]);
+            p[(i, j)] = x;
+            p[(j, i)] = x;
+        }
+    }
+    (m, p)
 }
 
 /// A gated candidate of one observation: the landmark's id and a copy of its estimate.

@@ -7,7 +7,7 @@ use rand::Rng;
 use super::{FastSlam, Match, Particle, Work};
 use crate::association::{self, Decision, Scored};
 use crate::config::Association;
-use crate::geometry::sample_gaussian3;
+use crate::geometry::{inverse_sym2, sample_gaussian3, sandwich2};
 use crate::map::{Landmark, LandmarkMap};
 use crate::measurement::{Observation, RangeBearing};
 use crate::motion::MotionModel;
@@ -55,9 +55,9 @@ impl<M: MotionModel> FastSlam<M> {
                 return;
             };
             let v = RangeBearing::innovation(&o.z, &pred.z);
-            let q = pred.h_m * lm.cov * pred.h_m.transpose() + r;
-            if let Some(q_inv) = q.try_inverse() {
-                ekf_apply(lm, &pred.h_m, &v, &q_inv);
+            let (hm_cov, s_map) = sandwich2(&pred.h_m, &lm.cov);
+            if let Some((q_inv, _)) = inverse_sym2(&(s_map + r)) {
+                ekf_apply(lm, &hm_cov, &v, &q_inv);
             }
         });
     }
@@ -102,7 +102,7 @@ impl<M: MotionModel> FastSlam<M> {
                     // FastSLAM 1.0: the pose is fixed, so the association's prediction and
                     // inverse innovation covariance are the EKF's.
                     p.map
-                        .update(c.id, |lm| ekf_apply(lm, &c.pred.h_m, &c.v, &c.s_inv));
+                        .update(c.id, |lm| ekf_apply(lm, &c.hm_cov, &c.v, &c.s_inv));
                     p.log_weight += c.log_lik;
                     seen.push(c.id);
                 }
@@ -132,7 +132,7 @@ impl<M: MotionModel> FastSlam<M> {
         let present = p.map.update(id, |lm| {
             let zero = Matrix3::zeros();
             if let Some(c) = association::score(sensor, &pose, &zero, &r, &o.z, id, lm) {
-                ekf_apply(lm, &c.pred.h_m, &c.v, &c.s_inv);
+                ekf_apply(lm, &c.hm_cov, &c.v, &c.s_inv);
                 log_lik = Some(c.log_lik);
             }
         });
@@ -161,14 +161,13 @@ impl<M: MotionModel> FastSlam<M> {
         } = work;
         matched.clear();
         new.clear();
-        let mut proposal =
-            |mean: &mut Pose, cov: &mut Matrix3<f64>, c: &Scored, o: &Observation| {
-                (*mean, *cov) = association::condition(mean, cov, c);
-                matched.push((c.id, *o));
-            };
+        let mut proposal = |mean: &mut Pose, cov: &mut Matrix3<f64>, c: &Scored, i: usize| {
+            (*mean, *cov) = association::condition(mean, cov, c);
+            matched.push((c.id, i));
+        };
         if let Some(plan) = self.scan_plan(&p.map, &mean, &cov, obs, rng) {
             p.log_weight += plan.log_weight;
-            for (o, d) in obs.iter().zip(plan.decisions) {
+            for (i, (o, d)) in obs.iter().zip(plan.decisions).enumerate() {
                 match d {
                     Decision::Existing(id) => {
                         let r = o.covariance_or(&self.sensor.r);
@@ -176,22 +175,22 @@ impl<M: MotionModel> FastSlam<M> {
                             association::score(&self.sensor, &mean, &cov, &r, &o.z, id, lm)
                         });
                         if let Some(c) = c {
-                            proposal(&mut mean, &mut cov, &c, o);
+                            proposal(&mut mean, &mut cov, &c, i);
                         }
                     }
-                    Decision::New => new.push(*o),
+                    Decision::New => new.push(i),
                 }
             }
         } else {
-            for o in obs {
+            for (i, o) in obs.iter().enumerate() {
                 match self.associate(&p.map, &mean, &cov, o) {
                     Match::Existing(c) => {
                         p.log_weight += c.log_lik;
-                        proposal(&mut mean, &mut cov, &c, o);
+                        proposal(&mut mean, &mut cov, &c, i);
                     }
                     Match::New => {
                         p.log_weight += self.log_p0();
-                        new.push(*o);
+                        new.push(i);
                     }
                     Match::Skip => {}
                 }
@@ -204,29 +203,41 @@ impl<M: MotionModel> FastSlam<M> {
         }
         p.pose = sample_gaussian3(&mean, &cov, rng);
         p.pose_cov = Matrix3::zeros();
-        for (id, o) in matched.iter() {
-            self.ekf_update(&mut p.map, *id, &p.pose, o);
-            seen.push(*id);
+        for &(id, i) in matched.iter() {
+            self.ekf_update(&mut p.map, id, &p.pose, &obs[i]);
+            seen.push(id);
         }
-        for o in new.iter() {
-            if let Some(id) = self.insert_new(&mut p.map, &p.pose, o) {
+        for &i in new.iter() {
+            if let Some(id) = self.insert_new(&mut p.map, &p.pose, &obs[i]) {
                 seen.push(id);
             }
         }
     }
 }
 
-/// The EKF update of one landmark given the measurement Jacobian, innovation and inverse
-/// innovation covariance.
+/// The EKF update of one landmark given `B = H_m·Σ` (the measurement Jacobian times the
+/// landmark's covariance), the innovation and the inverse innovation covariance: gain
+/// `K = Bᵀ·Q⁻¹`, covariance `Σ − K·B`, exactly symmetric.
+#[inline(always)]
 pub(super) fn ekf_apply(
     lm: &mut Landmark,
-    h_m: &Matrix2<f64>,
+    hm_cov: &Matrix2<f64>,
     v: &Vector2<f64>,
     q_inv: &Matrix2<f64>,
 ) {
-    let k = lm.cov * h_m.transpose() * q_inv;
-    lm.mean += k * v;
-    lm.cov = symmetric(&((Matrix2::identity() - k * h_m) * lm.cov));
+    let (b, q) = (hm_cov, q_inv);
+    let gain = |i: usize| {
+        (
+            b[(0, i)] * q[(0, 0)] + b[(1, i)] * q[(0, 1)],
+            b[(0, i)] * q[(0, 1)] + b[(1, i)] * q[(1, 1)],
+        )
+    };
+    let k = [gain(0), gain(1)];
+    lm.mean.x += k[0].0 * v.x + k[0].1 * v.y;
+    lm.mean.y += k[1].0 * v.x + k[1].1 * v.y;
+    let entry = |i: usize, j: usize| lm.cov[(i, j)] - (k[i].0 * b[(0, j)] + k[i].1 * b[(1, j)]);
+    let (c00, c01, c11) = (entry(0, 0), entry(0, 1), entry(1, 1));
+    lm.cov = Matrix2::new(c00, c01, c01, c11);
     lm.count = lm.count.saturating_add(1);
     lm.observed = lm.observed.saturating_add(1);
 }
