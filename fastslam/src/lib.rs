@@ -62,6 +62,7 @@ mod motion;
 mod pose;
 mod resample;
 mod stream;
+mod trig;
 mod vehicle;
 
 pub use config::{p0_from_gate, Algorithm, Association, Config, PerceptualRange};

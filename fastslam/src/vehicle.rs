@@ -7,6 +7,7 @@ use rand::Rng;
 use super::geometry::{randn, wrap_angle};
 use super::motion::{map_control_noise, MotionModel};
 use super::pose::Pose;
+use super::trig;
 
 /// A control held for a duration: what a time-ordered stream of controls needs to be cut into
 /// steps (see [`crate::ZeroOrderHold`]).
@@ -85,6 +86,16 @@ impl Unicycle {
         let (s, c) = pose.theta.sin_cos();
         Matrix3x2::new(u.dt * c, 0.0, u.dt * s, 0.0, 0.0, u.dt)
     }
+
+    /// The successor of `pose` under `u`, given the heading's sine and cosine.
+    #[inline]
+    fn moved(pose: &Pose, u: &VelocityControl, (s, c): (f64, f64)) -> Pose {
+        Pose::new(
+            pose.x + u.dt * c * u.v,
+            pose.y + u.dt * s * u.v,
+            wrap_angle(pose.theta + u.dt * u.omega),
+        )
+    }
 }
 
 /// `u` with Gaussian noise of stds `(sv, sw)` on its speed and turn rate (drawn in that order).
@@ -104,11 +115,7 @@ impl MotionModel for Unicycle {
     type Control = VelocityControl;
 
     fn predict(&self, pose: &Pose, u: &VelocityControl) -> Pose {
-        Pose::new(
-            pose.x + u.dt * pose.theta.cos() * u.v,
-            pose.y + u.dt * pose.theta.sin() * u.v,
-            wrap_angle(pose.theta + u.dt * u.omega),
-        )
+        Self::moved(pose, u, trig::sin_cos(pose.theta))
     }
 
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &VelocityControl, rng: &mut R) -> Pose {
@@ -122,9 +129,17 @@ impl MotionModel for Unicycle {
         rng: &mut R,
     ) {
         let std = self.control_std(u);
-        for p in poses {
-            *p = self.predict(p, &draw_velocity(u, std, rng));
-        }
+        trig::in_lanes(poses, |group| {
+            let headings = group
+                .each_ref()
+                .map(|p| p.as_ref().map_or(0.0, |p| p.theta));
+            let (s, c) = trig::sin_cos_lanes(headings);
+            for (i, p) in group.iter_mut().enumerate() {
+                if let Some(p) = p {
+                    **p = Self::moved(p, &draw_velocity(u, std, rng), (s[i], c[i]));
+                }
+            }
+        });
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
@@ -279,18 +294,25 @@ impl Bicycle {
             u.v * u.dt * cg / self.wheel_base,
         )
     }
+
+    /// The successor of `pose` under `u`, given the sine and cosine of the course `g + θ` and
+    /// the sine of the steering angle `g`.
+    #[inline]
+    fn moved(&self, pose: &Pose, u: &SteerControl, (s, c): (f64, f64), sin_steer: f64) -> Pose {
+        Pose::new(
+            pose.x + u.v * u.dt * c,
+            pose.y + u.v * u.dt * s,
+            wrap_angle(pose.theta + u.v * u.dt * sin_steer / self.wheel_base),
+        )
+    }
 }
 
 impl MotionModel for Bicycle {
     type Control = SteerControl;
 
     fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
-        let a = u.steer + pose.theta;
-        Pose::new(
-            pose.x + u.v * u.dt * a.cos(),
-            pose.y + u.v * u.dt * a.sin(),
-            wrap_angle(pose.theta + u.v * u.dt * u.steer.sin() / self.wheel_base),
-        )
+        let sin_steer = trig::sin_cos(u.steer).0;
+        self.moved(pose, u, trig::sin_cos(u.steer + pose.theta), sin_steer)
     }
 
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &SteerControl, rng: &mut R) -> Pose {
@@ -303,8 +325,24 @@ impl MotionModel for Bicycle {
         u: &SteerControl,
         rng: &mut R,
     ) {
-        self.noise
-            .sample_each(poses, u, rng, |p, drawn| self.predict(p, drawn));
+        let std = self.noise.control_std(u);
+        trig::in_lanes(poses, |group| {
+            let mut drawn = [*u; trig::LANES];
+            let (mut course, mut steer) = ([0.0; trig::LANES], [0.0; trig::LANES]);
+            for (i, p) in group.iter().enumerate() {
+                if let Some(p) = p {
+                    drawn[i] = SteerNoise::draw(u, std, rng);
+                    (course[i], steer[i]) = (drawn[i].steer + p.theta, drawn[i].steer);
+                }
+            }
+            let (s, c) = trig::sin_cos_lanes(course);
+            let sin_steer = trig::sin_cos_lanes(steer).0;
+            for (i, p) in group.iter_mut().enumerate() {
+                if let Some(p) = p {
+                    **p = self.moved(p, &drawn[i], (s[i], c[i]), sin_steer[i]);
+                }
+            }
+        });
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
