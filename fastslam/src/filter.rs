@@ -1,10 +1,10 @@
 //! The particle filter: FastSLAM 1.0 and 2.0 updates, weights and resampling.
 
-use nalgebra::{Matrix2, Matrix3, Vector2};
+use nalgebra::{Matrix3, Vector2};
 use rand::Rng;
 
 use super::adjust::check_sensor;
-use super::association::{self, existence, joint, sample, Context, Plan, Scored};
+use super::association::{self, existence, joint, sample, Context, ScanBuffers, Scored};
 use super::config::{Algorithm, Association, Config};
 use super::geometry::{sample_gaussian3, wrap_angle};
 use super::map::LandmarkMap;
@@ -89,6 +89,8 @@ struct Work {
     new: Vec<usize>,
     /// The scan's misses: landmark and whether it was tentative.
     missed: Vec<(usize, bool)>,
+    /// The joint and sampled associations' buffers.
+    scan: ScanBuffers,
 }
 
 /// A FastSLAM filter over a motion model `M` and a range-bearing sensor.
@@ -417,7 +419,8 @@ impl<M: MotionModel> FastSlam<M> {
         }
     }
 
-    /// The scan's assignment for the joint and sampled associations; `None` for the
+    /// The scan's assignment for the joint and sampled associations into `scan.decisions`
+    /// (one per observation), returning the log-weight it contributes; `None` for the
     /// per-observation ones (known, greedy), which the updates run observation by observation.
     fn scan_plan<R: Rng + ?Sized>(
         &self,
@@ -426,7 +429,8 @@ impl<M: MotionModel> FastSlam<M> {
         pose_cov: &Matrix3<f64>,
         obs: &[Observation],
         rng: &mut R,
-    ) -> Option<Plan> {
+        scan: &mut ScanBuffers,
+    ) -> Option<f64> {
         if matches!(
             self.config.association,
             Association::Known | Association::GreedyMaximumLikelihood
@@ -434,21 +438,42 @@ impl<M: MotionModel> FastSlam<M> {
             return None;
         }
         let cx = self.context(map, mean, pose_cov);
-        let zr: Vec<(Vector2<f64>, Matrix2<f64>)> = obs
-            .iter()
-            .map(|o| (o.z, o.covariance_or(&self.sensor.r)))
-            .collect();
+        scan.observations.clear();
+        scan.observations
+            .extend(obs.iter().map(|o| (o.z, o.covariance_or(&self.sensor.r))));
+        scan.collect_candidates(&cx);
+        let ScanBuffers {
+            observations,
+            candidates,
+            joint,
+            sample,
+            decisions,
+            ..
+        } = scan;
+        let candidates = &candidates[..observations.len()];
         match self.config.association {
             Association::Known | Association::GreedyMaximumLikelihood => None,
             Association::MaximumLikelihood => {
-                let cands = association::candidates(&cx, &zr);
                 let budget = self.config.association_budget;
-                Some(joint::assign(&cx, &zr, &cands, &self.joint_gates, budget))
+                Some(joint::assign(
+                    &cx,
+                    observations,
+                    candidates,
+                    &self.joint_gates,
+                    budget,
+                    joint,
+                    decisions,
+                ))
             }
-            Association::Sampled => {
-                let cands = association::candidates(&cx, &zr);
-                Some(sample::assign(&cx, &zr, &cands, &self.joint_gates, rng))
-            }
+            Association::Sampled => Some(sample::assign(
+                &cx,
+                observations,
+                candidates,
+                &self.joint_gates,
+                rng,
+                sample,
+                decisions,
+            )),
         }
     }
 }

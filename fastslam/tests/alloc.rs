@@ -1,6 +1,7 @@
 //! The steady-state update allocates nothing: a counting global allocator counts the
 //! allocations of 10 steps (predict + update) after a warm-up, for 100 and 1,000 particles,
-//! FastSLAM 1.0 and 2.0, known and maximum-likelihood association, on a prior map of 100
+//! FastSLAM 1.0 and 2.0, known, greedy, joint and sampled association (the joint and sampled
+//! searches' candidates and stacks live in buffers the filter keeps), on a prior map of 100
 //! landmarks of which 5 are seen at every step. Resampling is off: a resampled duplicate shares
 //! its map with its twin, and its next update copies the O(log K) nodes on each touched
 //! landmark's path (the persistent map's copy-on-write).
@@ -70,6 +71,12 @@ fn steady_state_allocations(
         algorithm,
         association,
         resample: ResampleMode::Never,
+        // Sampled association draws a new landmark with probability p0 / Σ: keep it at nil.
+        new_landmark_likelihood: if association == Association::Sampled {
+            1e-30
+        } else {
+            Config::default().new_landmark_likelihood
+        },
         ..Config::default()
     };
     let sensor = RangeBearing::from_std(0.3, 0.05);
@@ -105,7 +112,12 @@ fn steady_state_allocations(
 fn the_steady_state_update_allocates_nothing() {
     for particles in [100, 1000] {
         for algorithm in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
-            for association in [Association::Known, Association::GreedyMaximumLikelihood] {
+            for association in [
+                Association::Known,
+                Association::GreedyMaximumLikelihood,
+                Association::MaximumLikelihood,
+                Association::Sampled,
+            ] {
                 let n = steady_state_allocations(particles, algorithm, association);
                 assert_eq!(
                     n, 0,

@@ -9,78 +9,87 @@
 //! cut when its log-likelihood plus an upper bound of what the remaining observations can add
 //! does not beat the best complete assignment. The first leaf reached is the greedy assignment
 //! with mutual exclusion; after `budget` nodes the best assignment found so far is returned.
+//!
+//! A level whose pose is still the prior's (FastSLAM 1.0, or no pairing above it) takes the
+//! candidates' prior scores instead of scoring them again. The search's stacks live in
+//! [`Buffers`], which the filter keeps, so a steady-state scan allocates nothing.
 
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
 use super::super::pose::Pose;
-use super::{condition, score, Candidate, Context, Decision, Plan, Scored};
+use super::{condition, score, Candidate, Context, Decision, Scored};
 
-/// The joint assignment of `observations` (`(z, R)` pairs) given their gated `candidates`;
-/// `gates[k − 1]` is the joint gate of `k` pairings.
+/// The joint search's reusable stacks.
+#[derive(Debug, Default)]
+pub(crate) struct Buffers {
+    /// The observations in the order of the search (fewest candidates first).
+    order: Vec<usize>,
+    /// `suffix[d]`: the bound of what the levels from `d` on can add.
+    suffix: Vec<f64>,
+    /// The landmarks taken in the current branch.
+    used: Vec<usize>,
+    /// The current branch's decisions, per observation.
+    current: Vec<Decision>,
+    /// The open nodes' options: log-likelihood and index into `scored` (`None`: new landmark).
+    options: Vec<(f64, Option<usize>)>,
+    /// The open nodes' scored pairings.
+    scored: Vec<Scored>,
+}
+
+/// The joint assignment of `observations` (`(z, R)` pairs) given their gated `candidates`, into
+/// `decisions` (one per observation); `gates[k − 1]` is the joint gate of `k` pairings. Returns
+/// the assignment's log-likelihood.
 pub(crate) fn assign(
     cx: &Context<'_>,
     observations: &[(Vector2<f64>, Matrix2<f64>)],
     candidates: &[Vec<Candidate>],
     gates: &[f64],
     budget: usize,
-) -> Plan {
+    buffers: &mut Buffers,
+    decisions: &mut Vec<Decision>,
+) -> f64 {
     let n = observations.len();
     let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by_key(|&i| candidates[i].len());
-    let bound: Vec<f64> = order
-        .iter()
-        .map(|&i| upper_bound(cx, &observations[i], &candidates[i], conditions))
-        .collect();
-    let mut suffix = vec![0.0; n + 1];
+    let b = buffers;
+    b.order.clear();
+    b.order.extend(0..n);
+    b.order.sort_by_key(|&i| candidates[i].len());
+    b.suffix.clear();
+    b.suffix.resize(n + 1, 0.0);
     for d in (0..n).rev() {
-        suffix[d] = suffix[d + 1] + bound[d];
+        let bound = candidates[b.order[d]]
+            .iter()
+            .map(|c| c.bound)
+            .fold(cx.log_p0, f64::max);
+        b.suffix[d] = b.suffix[d + 1] + bound;
     }
+    b.used.clear();
+    b.current.clear();
+    b.current.resize(n, Decision::New);
+    b.options.clear();
+    b.scored.clear();
+    decisions.clear();
     let mut search = Search {
         cx,
         observations,
         candidates,
         gates,
-        order,
-        suffix,
         conditions,
-        used: Vec::with_capacity(n),
-        current: vec![Decision::New; n],
-        best: None,
+        b,
+        best: decisions,
+        best_l: None,
         nodes: 0,
         budget,
     };
     search.dfs(0, cx.mean, cx.pose_cov, 0.0, 0.0, 0);
-    let (log_weight, decisions) = search
-        .best
-        .unwrap_or((n as f64 * cx.log_p0, vec![Decision::New; n]));
-    Plan {
-        decisions,
-        log_weight,
+    match search.best_l {
+        Some(l) => l,
+        None => {
+            decisions.clear();
+            decisions.resize(n, Decision::New);
+            n as f64 * cx.log_p0
+        }
     }
-}
-
-/// The most an observation can add to the log-likelihood: `ln p0`, or a pairing's likelihood
-/// with a zero innovation and no pose uncertainty (the innovation covariance only grows with
-/// the pose's); without pose uncertainty (FastSLAM 1.0) the pairings' likelihoods are exact.
-fn upper_bound(
-    cx: &Context<'_>,
-    (z, r): &(Vector2<f64>, Matrix2<f64>),
-    candidates: &[Candidate],
-    conditions: bool,
-) -> f64 {
-    let zero = Matrix3::zeros();
-    candidates
-        .iter()
-        .filter_map(|(id, lm)| score(cx.sensor, &cx.mean, &zero, r, z, *id, lm))
-        .map(|c| {
-            if conditions {
-                c.log_lik + 0.5 * c.d2
-            } else {
-                c.log_lik
-            }
-        })
-        .fold(cx.log_p0, f64::max)
 }
 
 struct Search<'a, 'c> {
@@ -88,12 +97,11 @@ struct Search<'a, 'c> {
     observations: &'a [(Vector2<f64>, Matrix2<f64>)],
     candidates: &'a [Vec<Candidate>],
     gates: &'a [f64],
-    order: Vec<usize>,
-    suffix: Vec<f64>,
     conditions: bool,
-    used: Vec<usize>,
-    current: Vec<Decision>,
-    best: Option<(f64, Vec<Decision>)>,
+    b: &'a mut Buffers,
+    /// The best complete assignment found so far and its log-likelihood.
+    best: &'a mut Vec<Decision>,
+    best_l: Option<f64>,
     nodes: usize,
     budget: usize,
 }
@@ -117,49 +125,81 @@ impl Search<'_, '_> {
         d2_sum: f64,
         pairs: usize,
     ) {
-        let best_l = self.best.as_ref().map_or(f64::NEG_INFINITY, |b| b.0);
-        if depth == self.order.len() {
+        let best_l = self.best_l.unwrap_or(f64::NEG_INFINITY);
+        if depth == self.b.order.len() {
             if log_l > best_l {
-                self.best = Some((log_l, self.current.clone()));
+                self.best_l = Some(log_l);
+                self.best.clear();
+                self.best.extend_from_slice(&self.b.current);
             }
             return;
         }
-        if log_l + self.suffix[depth] <= best_l
-            || (self.best.is_some() && self.nodes >= self.budget)
+        if log_l + self.b.suffix[depth] <= best_l
+            || (self.best_l.is_some() && self.nodes >= self.budget)
         {
             return;
         }
         self.nodes += 1;
-        let i = self.order[depth];
+        let i = self.b.order[depth];
         let (z, r) = &self.observations[i];
         let joint_gate = self.joint_gate(pairs);
-        let mut options: Vec<(f64, Option<Scored>)> = self.candidates[i]
-            .iter()
-            .filter(|(id, _)| !self.used.contains(id))
-            .filter_map(|(id, lm)| score(self.cx.sensor, &mean, &cov, r, z, *id, lm))
-            .filter(|c| c.d2 <= self.cx.gate && d2_sum + c.d2 <= joint_gate)
-            .map(|c| (c.log_lik, Some(c)))
-            .collect();
-        options.push((self.cx.log_p0, None));
-        options.sort_by(|a, b| b.0.total_cmp(&a.0));
-        for (ll, choice) in options {
+        // The pose is the prior's when nothing conditions it or nothing has yet.
+        let at_prior = !self.conditions || pairs == 0;
+        let (start, scored_start) = (self.b.options.len(), self.b.scored.len());
+        for cand in &self.candidates[i] {
+            if self.b.used.contains(&cand.prior.id) {
+                continue;
+            }
+            let c = if at_prior {
+                cand.prior
+            } else {
+                match score(self.cx.sensor, &mean, &cov, r, z, cand.prior.id, &cand.lm) {
+                    Some(c) => c,
+                    None => continue,
+                }
+            };
+            if c.d2 <= self.cx.gate && d2_sum + c.d2 <= joint_gate {
+                self.b.options.push((c.log_lik, Some(self.b.scored.len())));
+                self.b.scored.push(c);
+            }
+        }
+        self.b.options.push((self.cx.log_p0, None));
+        sort_descending(&mut self.b.options[start..]);
+        let end = self.b.options.len();
+        for k in start..end {
+            let (ll, choice) = self.b.options[k];
             match choice {
-                Some(c) => {
-                    self.used.push(c.id);
-                    self.current[i] = Decision::Existing(c.id);
+                Some(s) => {
+                    let c = self.b.scored[s];
+                    self.b.used.push(c.id);
+                    self.b.current[i] = Decision::Existing(c.id);
                     let (m, p) = if self.conditions {
                         condition(&mean, &cov, &c)
                     } else {
                         (mean, cov)
                     };
                     self.dfs(depth + 1, m, p, log_l + ll, d2_sum + c.d2, pairs + 1);
-                    self.used.pop();
+                    self.b.used.pop();
                 }
                 None => {
-                    self.current[i] = Decision::New;
+                    self.b.current[i] = Decision::New;
                     self.dfs(depth + 1, mean, cov, log_l + ll, d2_sum, pairs);
                 }
             }
+        }
+        self.b.options.truncate(start);
+        self.b.scored.truncate(scored_start);
+    }
+}
+
+/// Sorts by decreasing log-likelihood, equal ones in their order (a stable insertion sort: the
+/// options of one node are few, and it allocates nothing).
+fn sort_descending(options: &mut [(f64, Option<usize>)]) {
+    for i in 1..options.len() {
+        let mut j = i;
+        while j > 0 && options[j - 1].0.total_cmp(&options[j].0).is_lt() {
+            options.swap(j - 1, j);
+            j -= 1;
         }
     }
 }

@@ -57,15 +57,6 @@ pub(crate) enum Decision {
     New,
 }
 
-/// A scan's assignment within one particle.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Plan {
-    /// One decision per observation, in the scan's order.
-    pub decisions: Vec<Decision>,
-    /// The log-weight the assignment contributes.
-    pub log_weight: f64,
-}
-
 /// Everything the association of one scan in one particle reads.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Context<'a> {
@@ -96,10 +87,25 @@ pub(crate) fn score(
     id: usize,
     lm: &Landmark,
 ) -> Option<Scored> {
+    score_parts(sensor, mean, pose_cov, r, z, id, lm).map(|(c, _)| c)
+}
+
+/// [`score`], and the determinant of the innovation covariance without the pose's term.
+#[inline(always)]
+fn score_parts(
+    sensor: &RangeBearing,
+    mean: &Pose,
+    pose_cov: &Matrix3<f64>,
+    r: &Matrix2<f64>,
+    z: &Vector2<f64>,
+    id: usize,
+    lm: &Landmark,
+) -> Option<(Scored, f64)> {
     let pred = sensor.predict(mean, &lm.mean)?;
     let v = RangeBearing::innovation(z, &pred.z);
     let (hm_cov, s_map) = sandwich2(&pred.h_m, &lm.cov);
     let mut s = s_map + r;
+    let det_map = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(0, 1)];
     // FastSLAM 1.0 (and a freshly sampled 2.0 pose) has no pose covariance: skip its product.
     let hs_cov = if pose_cov.iter().all(|&c| c == 0.0) {
         Matrix2x3::zeros()
@@ -110,8 +116,8 @@ pub(crate) fn score(
     };
     let (s_inv, det) = inverse_sym2(&s)?;
     let d2 = quadratic_form2(&v, &s_inv);
-    let log_lik = -0.5 * d2 - std::f64::consts::TAU.ln() - 0.5 * det.ln();
-    Some(Scored {
+    let log_lik = -0.5 * d2 - LN_TAU - 0.5 * det.ln();
+    let c = Scored {
         id,
         d2,
         log_lik,
@@ -119,37 +125,79 @@ pub(crate) fn score(
         s_inv,
         hm_cov,
         hs_cov,
-    })
+    };
+    Some((c, det_map))
+}
+
+/// `ln 2π`.
+const LN_TAU: f64 = 1.837_877_066_409_345_3;
+
+/// Where the landmarks that may explain one observation lie: the observation's position seen
+/// from the pose mean, and the traces of its covariance and of the pose's there. The Cartesian
+/// Mahalanobis distance is at least |m − ẑ_xy|² / λmax(total covariance), and λmax ≤ trace ≤
+/// 2·(landmark + observation + pose traces), the factor 2 covering the pose's cross terms.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Reach {
+    at: Vector2<f64>,
+    obs_tr: f64,
+    pose_tr: f64,
+}
+
+impl Reach {
+    fn new(cx: &Context<'_>, r: &Matrix2<f64>, z: &Vector2<f64>) -> Self {
+        let (mean, pose_cov) = (&cx.mean, &cx.pose_cov);
+        let (sa, ca) = (mean.theta + z.y).sin_cos();
+        let jr = Matrix2::new(ca, -z.x * sa, sa, z.x * ca);
+        Self {
+            at: cx.sensor.inverse(mean, z),
+            obs_tr: (jr * r * jr.transpose()).trace(),
+            pose_tr: pose_cov[(0, 0)] + pose_cov[(1, 1)] + z.x * z.x * pose_cov[(2, 2)],
+        }
+    }
+
+    /// The squared Euclidean reach for landmarks of covariance trace up to `max_var`.
+    fn reach2(&self, max_var: f64, gate: f64) -> f64 {
+        2.0 * (max_var + self.obs_tr + self.pose_tr) * gate
+    }
+
+    /// Whether a landmark at `m` with covariance trace `var` may be in the gate.
+    fn near(&self, m: &Vector2<f64>, var: f64, gate: f64) -> bool {
+        (m - self.at).norm_squared() <= self.reach2(var, gate)
+    }
+
+    /// Whether no landmark in the box `min`..`max` with covariance traces up to `max_var` can be
+    /// in the gate.
+    fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, gate: f64) -> bool {
+        let p = &self.at;
+        let dx = (min.x - p.x).max(p.x - max.x).max(0.0);
+        let dy = (min.y - p.y).max(p.y - max.y).max(0.0);
+        dx * dx + dy * dy > self.reach2(max_var, gate)
+    }
 }
 
 /// Calls `f` for every landmark of the map within the gate of `z` (covariance `r`): a spatial
-/// query with a conservative Euclidean bound, then the exact Mahalanobis gate. The Cartesian
-/// Mahalanobis distance is at least |m − ẑ_xy|² / λmax(total covariance), and λmax ≤ trace ≤
-/// 2·(landmark + observation + pose traces), the factor 2 covering the pose's cross terms.
+/// query with a conservative Euclidean bound ([`Reach`]), then the exact Mahalanobis gate.
 pub(crate) fn visit_gated(
     cx: &Context<'_>,
     r: &Matrix2<f64>,
     z: &Vector2<f64>,
     mut f: impl FnMut(Scored, &Landmark),
 ) {
-    let (mean, pose_cov) = (&cx.mean, &cx.pose_cov);
-    let zp = cx.sensor.inverse(mean, z);
-    let (sa, ca) = (mean.theta + z.y).sin_cos();
-    let jr = Matrix2::new(ca, -z.x * sa, sa, z.x * ca);
-    let obs_tr = (jr * r * jr.transpose()).trace();
-    let pose_tr = pose_cov[(0, 0)] + pose_cov[(1, 1)] + z.x * z.x * pose_cov[(2, 2)];
+    let reach = Reach::new(cx, r, z);
     let gate = cx.gate;
-    let reach2 = |max_var: f64| 2.0 * (max_var + obs_tr + pose_tr) * gate;
-    cx.map.visit_near(&zp, reach2, |id, lm| {
-        if (lm.mean - zp).norm_squared() > reach2(lm.cov.trace()) {
-            return;
-        }
-        if let Some(c) = score(cx.sensor, mean, pose_cov, r, z, id, lm) {
-            if c.d2 <= gate {
-                f(c, lm);
+    cx.map.visit_boxes(
+        |min, max, max_var| reach.beyond(min, max, max_var, gate),
+        |id, lm| {
+            if !reach.near(&lm.mean, lm.cov.trace(), gate) {
+                return;
             }
-        }
-    });
+            if let Some(c) = score(cx.sensor, &cx.mean, &cx.pose_cov, r, z, id, lm) {
+                if c.d2 <= gate {
+                    f(c, lm);
+                }
+            }
+        },
+    );
 }
 
 /// The report's maximum likelihood for one observation: the most likely gated landmark if its
@@ -192,22 +240,87 @@ pub(crate) fn condition(mean: &Pose, cov: &Matrix3<f64>, c: &Scored) -> (Pose, M
     (m, p)
 }
 
-/// A gated candidate of one observation: the landmark's id and a copy of its estimate.
-pub(crate) type Candidate = (usize, Landmark);
+/// A gated candidate of one observation: a copy of the landmark's estimate, its score at the
+/// scan's prior pose, and the most its pairing can add to the log-likelihood of the scan.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Candidate {
+    /// The landmark's estimate.
+    pub lm: Landmark,
+    /// The pairing scored at the prior pose mean and covariance.
+    pub prior: Scored,
+    /// An upper bound of the pairing's log-likelihood at any pose reached by conditioning on
+    /// other pairings: with a zero innovation and no pose uncertainty (the innovation covariance
+    /// only shrinks to its landmark and measurement terms), or the prior's own without pose
+    /// uncertainty (FastSLAM 1.0, where nothing conditions the pose).
+    pub bound: f64,
+}
 
-/// The gated candidates of each observation at the prior pose.
-pub(crate) fn candidates(
-    cx: &Context<'_>,
-    observations: &[(Vector2<f64>, Matrix2<f64>)],
-) -> Vec<Vec<Candidate>> {
-    observations
-        .iter()
-        .map(|(z, r)| {
-            let mut out = Vec::new();
-            visit_gated(cx, r, z, |c, lm| out.push((c.id, *lm)));
-            out
-        })
-        .collect()
+/// The buffers of one scan's association, kept by the filter so that a steady-state scan
+/// allocates nothing.
+#[derive(Debug, Default)]
+pub(crate) struct ScanBuffers {
+    /// The scan's `(z, R)` pairs.
+    pub observations: Vec<(Vector2<f64>, Matrix2<f64>)>,
+    /// Per observation, its reach (the first `observations.len()` are the scan's).
+    reach: Vec<Reach>,
+    /// Per observation, its gated candidates (the first `observations.len()` are the scan's).
+    pub candidates: Vec<Vec<Candidate>>,
+    /// The joint search's stacks.
+    pub joint: joint::Buffers,
+    /// The sampled association's buffers.
+    pub sample: sample::Buffers,
+    /// The assignment: one decision per observation, in the scan's order.
+    pub decisions: Vec<Decision>,
+}
+
+impl ScanBuffers {
+    /// The gated candidates of each of `self.observations` at the prior pose, in id order, into
+    /// `self.candidates`: one walk of the map for the whole scan (a subtree is skipped when it
+    /// is beyond the reach of every observation), each landmark met tested against each
+    /// observation's reach, then scored and gated.
+    pub fn collect_candidates(&mut self, cx: &Context<'_>) {
+        let n = self.observations.len();
+        let observations = &self.observations;
+        self.reach.clear();
+        self.reach
+            .extend(observations.iter().map(|(z, r)| Reach::new(cx, r, z)));
+        if self.candidates.len() < n {
+            self.candidates.resize_with(n, Vec::new);
+        }
+        let (reach, candidates) = (&self.reach, &mut self.candidates[..n]);
+        candidates.iter_mut().for_each(Vec::clear);
+        let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
+        let gate = cx.gate;
+        cx.map.visit_boxes(
+            |min, max, max_var| reach.iter().all(|q| q.beyond(min, max, max_var, gate)),
+            |id, lm| {
+                let var = lm.cov.trace();
+                for (i, q) in reach.iter().enumerate() {
+                    if !q.near(&lm.mean, var, gate) {
+                        continue;
+                    }
+                    let (z, r) = &observations[i];
+                    let Some((c, det_map)) =
+                        score_parts(cx.sensor, &cx.mean, &cx.pose_cov, r, z, id, lm)
+                    else {
+                        continue;
+                    };
+                    if c.d2 <= gate {
+                        let bound = if conditions {
+                            -LN_TAU - 0.5 * det_map.ln()
+                        } else {
+                            c.log_lik
+                        };
+                        candidates[i].push(Candidate {
+                            lm: *lm,
+                            prior: c,
+                            bound,
+                        });
+                    }
+                }
+            },
+        );
+    }
 }
 
 /// The squared-Mahalanobis threshold of a χ² variable with `2k` degrees of freedom at the tail

@@ -5,39 +5,65 @@
 //! probability proportional to the pairing's likelihood, or a new landmark with probability
 //! proportional to `p0`. The particle's weight is multiplied by each draw's normaliser (the sum of
 //! the options' likelihoods): the importance weight of sampling the correspondences from their
-//! posterior. With FastSLAM 2.0 each pairing conditions the pose before the next draw.
+//! posterior. With FastSLAM 2.0 each pairing conditions the pose before the next draw; before the
+//! first pairing the candidates' prior scores serve.
 
 use nalgebra::{Matrix2, Vector2};
 use rand::{Rng, RngExt};
 
 use super::super::geometry::log_sum_exp;
-use super::{condition, score, Candidate, Context, Decision, Plan};
+use super::{condition, score, Candidate, Context, Decision, Scored};
 
-/// Draws the assignment of `observations` (`(z, R)` pairs) from their gated `candidates`;
-/// `gates[k − 1]` is the joint gate of `k` pairings.
+/// The draws' reusable buffers.
+#[derive(Debug, Default)]
+pub(crate) struct Buffers {
+    /// The landmarks taken so far in the scan.
+    used: Vec<usize>,
+    /// One observation's options.
+    options: Vec<Scored>,
+    /// Their log-likelihoods and, last, `ln p0`.
+    lls: Vec<f64>,
+}
+
+/// Draws the assignment of `observations` (`(z, R)` pairs) from their gated `candidates` into
+/// `decisions` (one per observation); `gates[k − 1]` is the joint gate of `k` pairings. Returns
+/// the log-weight the draws contribute.
 pub(crate) fn assign<R: Rng + ?Sized>(
     cx: &Context<'_>,
     observations: &[(Vector2<f64>, Matrix2<f64>)],
     candidates: &[Vec<Candidate>],
     gates: &[f64],
     rng: &mut R,
-) -> Plan {
+    buffers: &mut Buffers,
+    decisions: &mut Vec<Decision>,
+) -> f64 {
     let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
     let (mut mean, mut cov) = (cx.mean, cx.pose_cov);
-    let mut used: Vec<usize> = Vec::with_capacity(observations.len());
+    let Buffers { used, options, lls } = buffers;
+    used.clear();
     let (mut d2_sum, mut log_weight) = (0.0, 0.0);
-    let mut decisions = Vec::with_capacity(observations.len());
+    decisions.clear();
     for ((z, r), cands) in observations.iter().zip(candidates) {
         let joint_gate = gates.get(used.len()).copied().unwrap_or(f64::INFINITY);
-        let options: Vec<_> = cands
-            .iter()
-            .filter(|(id, _)| !used.contains(id))
-            .filter_map(|(id, lm)| score(cx.sensor, &mean, &cov, r, z, *id, lm))
-            .filter(|c| c.d2 <= cx.gate && d2_sum + c.d2 <= joint_gate)
-            .collect();
-        let mut lls: Vec<f64> = options.iter().map(|c| c.log_lik).collect();
+        let at_prior = !conditions || used.is_empty();
+        options.clear();
+        options.extend(
+            cands
+                .iter()
+                .filter(|cand| !used.contains(&cand.prior.id))
+                .filter_map(|cand| {
+                    if at_prior {
+                        Some(cand.prior)
+                    } else {
+                        score(cx.sensor, &mean, &cov, r, z, cand.prior.id, &cand.lm)
+                    }
+                })
+                .filter(|c| c.d2 <= cx.gate && d2_sum + c.d2 <= joint_gate),
+        );
+        lls.clear();
+        lls.extend(options.iter().map(|c| c.log_lik));
         lls.push(cx.log_p0);
-        let lse = log_sum_exp(&lls);
+        let lse = log_sum_exp(lls);
         log_weight += lse;
         let u: f64 = rng.random();
         let mut acc = 0.0;
@@ -61,8 +87,5 @@ pub(crate) fn assign<R: Rng + ?Sized>(
             None => decisions.push(Decision::New),
         }
     }
-    Plan {
-        decisions,
-        log_weight,
-    }
+    log_weight
 }

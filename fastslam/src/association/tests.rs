@@ -281,3 +281,8 @@ fn fastslam2_samples_long_predictions() {
         );
     }
 }
+
+#[test]
+fn ln_tau_is_the_logarithm_of_two_pi() {
+    assert_eq!(LN_TAU, std::f64::consts::TAU.ln());
+}

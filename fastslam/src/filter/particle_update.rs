@@ -78,9 +78,9 @@ impl<M: MotionModel> FastSlam<M> {
     ) {
         let seen = &mut work.seen;
         let zero = Matrix3::zeros();
-        if let Some(plan) = self.scan_plan(&p.map, &p.pose, &zero, obs, rng) {
-            p.log_weight += plan.log_weight;
-            for (o, d) in obs.iter().zip(plan.decisions) {
+        if let Some(log_weight) = self.scan_plan(&p.map, &p.pose, &zero, obs, rng, &mut work.scan) {
+            p.log_weight += log_weight;
+            for (o, &d) in obs.iter().zip(&work.scan.decisions) {
                 let id = match d {
                     Decision::Existing(id) => {
                         self.ekf_update(&mut p.map, id, &p.pose, o);
@@ -157,7 +157,11 @@ impl<M: MotionModel> FastSlam<M> {
         let mut mean = p.pose;
         let mut cov = p.pose_cov;
         let Work {
-            seen, matched, new, ..
+            seen,
+            matched,
+            new,
+            scan,
+            ..
         } = work;
         matched.clear();
         new.clear();
@@ -165,9 +169,9 @@ impl<M: MotionModel> FastSlam<M> {
             (*mean, *cov) = association::condition(mean, cov, c);
             matched.push((c.id, i));
         };
-        if let Some(plan) = self.scan_plan(&p.map, &mean, &cov, obs, rng) {
-            p.log_weight += plan.log_weight;
-            for (i, (o, d)) in obs.iter().zip(plan.decisions).enumerate() {
+        if let Some(log_weight) = self.scan_plan(&p.map, &mean, &cov, obs, rng, scan) {
+            p.log_weight += log_weight;
+            for (i, (o, &d)) in obs.iter().zip(&scan.decisions).enumerate() {
                 match d {
                     Decision::Existing(id) => {
                         let r = o.covariance_or(&self.sensor.r);
