@@ -65,6 +65,17 @@ enum Match {
     Skip,
 }
 
+/// What a known-association observation did to its landmark (FastSLAM 1.0).
+#[derive(Debug, Clone, Copy)]
+enum Outcome {
+    /// Not in the map: a new landmark.
+    Absent,
+    /// Updated; the observation's log-likelihood.
+    Updated(f64),
+    /// In the map, but its prediction or innovation covariance was degenerate: skipped.
+    Degenerate,
+}
+
 /// Buffers every update reuses, so that once they have grown the steady-state update allocates
 /// nothing per particle (known and greedy association; the joint and sampled searches allocate).
 #[derive(Debug, Default)]
@@ -82,13 +93,17 @@ struct Scratch {
 struct Work {
     /// The landmarks the scan observed.
     seen: Vec<usize>,
-    /// FastSLAM 2.0: the pairings (landmark, observation's index), applied once the pose is
-    /// sampled.
+    /// The pairings (landmark, observation's index); FastSLAM 2.0 applies them once the pose
+    /// is sampled.
     matched: Vec<(usize, usize)>,
+    /// The pairings' landmarks, sorted.
+    ids: Vec<usize>,
     /// FastSLAM 2.0: the indices of the observations of new landmarks.
     new: Vec<usize>,
     /// The scan's misses: landmark and whether it was tentative.
     missed: Vec<(usize, bool)>,
+    /// FastSLAM 1.0, known association: what each observation did.
+    outcomes: Vec<Outcome>,
     /// The joint and sampled associations' buffers.
     scan: ScanBuffers,
 }

@@ -282,6 +282,24 @@ impl LandmarkMap {
         }
     }
 
+    /// Changes the landmarks `ids` (sorted, absent ones skipped) in one walk: each node on their
+    /// paths is copied at most once if shared and its box recomputed once. `f` gets the index
+    /// into `ids` and the landmark; an id listed twice gets `f` twice, in order. Returns how
+    /// many of `ids` were present.
+    pub fn update_sorted(
+        &mut self,
+        ids: &[usize],
+        mut f: impl FnMut(usize, &mut Landmark),
+    ) -> usize {
+        debug_assert!(ids.windows(2).all(|w| w[0] <= w[1]), "ids not sorted");
+        let ids = &ids[..ids.partition_point(|&id| id < self.capacity())];
+        let (depth, bounds) = (self.depth, !self.unindexed);
+        match self.root.as_mut() {
+            Some(root) if !ids.is_empty() => update_sorted_rec(root, ids, 0, depth, bounds, &mut f),
+            _ => 0,
+        }
+    }
+
     /// Visits every landmark whose subtree may lie within reach of `p`: a subtree is skipped
     /// when the squared distance from `p` to its bounding box exceeds `reach2(max_var)`, where
     /// `max_var` is the largest covariance trace inside it. The caller applies its exact test to
@@ -465,6 +483,59 @@ fn update_rec(
             done
         }
         _ => false,
+    }
+}
+
+/// [`LandmarkMap::update_sorted`] below `node`: `ids` (sorted, all below `node`) start at index
+/// `first` of the caller's list.
+fn update_sorted_rec(
+    node: &mut Tree,
+    ids: &[usize],
+    first: usize,
+    level: u32,
+    bounds: bool,
+    f: &mut impl FnMut(usize, &mut Landmark),
+) -> usize {
+    match node {
+        Tree::Leaf(leaf) if level == 0 => {
+            let present = |id: &usize| leaf.present >> (id & (LEAF - 1)) & 1 == 1;
+            if !ids.iter().any(present) {
+                return 0;
+            }
+            let l = Arc::make_mut(leaf);
+            let mut n = 0;
+            for (k, id) in ids.iter().enumerate() {
+                let i = id & (LEAF - 1);
+                if l.present >> i & 1 == 1 {
+                    f(first + k, &mut l.slots[i]);
+                    n += 1;
+                }
+            }
+            if bounds {
+                l.update_bounds();
+            }
+            n
+        }
+        Tree::Inner(inner) if level > 0 => {
+            let n = Arc::make_mut(inner);
+            let (mut done, mut at) = (0, 0);
+            while at < ids.len() {
+                let child = child_bit(ids[at], level);
+                let len = ids[at..].partition_point(|&id| child_bit(id, level) == child);
+                if let Some(c) = n.ch[child].as_mut() {
+                    let chunk = &ids[at..at + len];
+                    done += update_sorted_rec(c, chunk, first + at, level - 1, bounds, f);
+                }
+                at += len;
+            }
+            if bounds {
+                if let Some(b) = children_bounds(&n.ch) {
+                    n.bounds = b;
+                }
+            }
+            done
+        }
+        _ => 0,
     }
 }
 

@@ -178,3 +178,44 @@ fn visit_near_finds_everything_a_scan_finds() {
         }
     }
 }
+
+#[test]
+fn update_sorted_equals_one_update_per_id_and_copies_each_node_once() {
+    let mut rng = StdRng::seed_from_u64(3);
+    for k in [1usize, 16, 17, 100, 1000] {
+        let mut base = LandmarkMap::new();
+        for i in 0..k {
+            base.insert(lm(i as f64));
+        }
+        base.remove(k / 2);
+        for _ in 0..20 {
+            // Sorted ids, some repeated, some absent (removed or beyond the map).
+            let mut ids: Vec<usize> = (0..rng.random_range(1..12))
+                .map(|_| rng.random_range(0..k + 20))
+                .collect();
+            ids.sort_unstable();
+            let (mut one, mut many) = (base.clone(), base.clone());
+            let mut present = 0;
+            for (n, &id) in ids.iter().enumerate() {
+                present += usize::from(one.update(id, |l| l.mean.x = l.mean.x * 2.0 + n as f64));
+            }
+            let done = many.update_sorted(&ids, |n, l| l.mean.x = l.mean.x * 2.0 + n as f64);
+            assert_eq!(done, present, "K = {k}, {ids:?}");
+            assert!(one.iter().eq(many.iter()), "K = {k}, {ids:?}");
+            assert_eq!(
+                base.get(ids[0]).map(|l| l.mean.x),
+                (ids[0] < k && ids[0] != k / 2).then_some(ids[0] as f64)
+            );
+            assert!(
+                many.node_count() - base.shared_nodes(&many)
+                    <= one.node_count() - base.shared_nodes(&one)
+            );
+            // The boxes follow the moved landmarks: a query finds each where it now is.
+            for (id, l) in many.iter() {
+                let mut found = false;
+                many.visit_near(&l.mean, |_| 0.0, |j, _| found |= j == id);
+                assert!(found, "K = {k}: landmark {id} not found where it is");
+            }
+        }
+    }
+}

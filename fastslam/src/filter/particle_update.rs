@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2};
 use rand::Rng;
 
-use super::{FastSlam, Match, Particle, Work};
+use super::{FastSlam, Match, Outcome, Particle, Work};
 use crate::association::{self, Decision, Scored};
 use crate::config::Association;
 use crate::geometry::{inverse_sym2, sample_gaussian3, sandwich2};
@@ -48,18 +48,7 @@ impl<M: MotionModel> FastSlam<M> {
         pose: &Pose,
         o: &Observation,
     ) {
-        let r = o.covariance_or(&self.sensor.r);
-        let sensor = self.sensor;
-        map.update(id, |lm| {
-            let Some(pred) = sensor.predict(pose, &lm.mean) else {
-                return;
-            };
-            let v = RangeBearing::innovation(&o.z, &pred.z);
-            let (hm_cov, s_map) = sandwich2(&pred.h_m, &lm.cov);
-            if let Some((q_inv, _)) = inverse_sym2(&(s_map + r)) {
-                ekf_apply(lm, &hm_cov, &v, &q_inv);
-            }
-        });
+        map.update(id, |lm| ekf_from(&self.sensor, lm, pose, o));
     }
 
     pub(super) fn log_p0(&self) -> f64 {
@@ -92,11 +81,11 @@ impl<M: MotionModel> FastSlam<M> {
             }
             return;
         }
+        if self.config.association == Association::Known {
+            self.update_known_fs1_scan(p, obs, work);
+            return;
+        }
         for o in obs {
-            if self.config.association == Association::Known {
-                self.update_known_fs1(p, o, seen);
-                continue;
-            }
             match self.associate(&p.map, &p.pose, &zero, o) {
                 Match::Existing(c) => {
                     // FastSLAM 1.0: the pose is fixed, so the association's prediction and
@@ -113,6 +102,67 @@ impl<M: MotionModel> FastSlam<M> {
                     }
                 }
                 Match::Skip => {}
+            }
+        }
+    }
+
+    /// FastSLAM 1.0 with known association, the whole scan: scores and updates the observed
+    /// landmarks in one walk of the map ([`LandmarkMap::update_sorted`]), then adds the new
+    /// ones and sums the weight in the scan's order, as [`update_known_fs1`](Self::update_known_fs1)
+    /// one observation after another would. A scan that observes one landmark twice takes that
+    /// path (its second update depends on the first, even when the first adds it).
+    fn update_known_fs1_scan(&self, p: &mut Particle, obs: &[Observation], work: &mut Work) {
+        let Work {
+            seen,
+            matched,
+            ids,
+            outcomes,
+            ..
+        } = work;
+        matched.clear();
+        matched.extend(
+            obs.iter()
+                .enumerate()
+                .filter_map(|(i, o)| o.id.map(|id| (id, i))),
+        );
+        matched.sort_by_key(|&(id, _)| id);
+        if matched.windows(2).any(|w| w[0].0 == w[1].0) {
+            for o in obs {
+                self.update_known_fs1(p, o, seen);
+            }
+            return;
+        }
+        ids.clear();
+        ids.extend(matched.iter().map(|&(id, _)| id));
+        outcomes.clear();
+        outcomes.resize(obs.len(), Outcome::Absent);
+        let (sensor, pose, zero) = (&self.sensor, p.pose, Matrix3::zeros());
+        p.map.update_sorted(ids, |k, lm| {
+            let (id, i) = matched[k];
+            let o = &obs[i];
+            let r = o.covariance_or(&sensor.r);
+            outcomes[i] = match association::score(sensor, &pose, &zero, &r, &o.z, id, lm) {
+                Some(c) => {
+                    ekf_apply(lm, &c.hm_cov, &c.v, &c.s_inv);
+                    Outcome::Updated(c.log_lik)
+                }
+                None => Outcome::Degenerate,
+            };
+        });
+        for (o, outcome) in obs.iter().zip(outcomes.iter()) {
+            let Some(id) = o.id else { continue };
+            match outcome {
+                Outcome::Updated(l) => {
+                    p.log_weight += l;
+                    seen.push(id);
+                }
+                Outcome::Absent => {
+                    if let Some(id) = self.insert_new(&mut p.map, &p.pose, o) {
+                        p.log_weight += self.log_p0();
+                        seen.push(id);
+                    }
+                }
+                Outcome::Degenerate => {}
             }
         }
     }
@@ -159,6 +209,7 @@ impl<M: MotionModel> FastSlam<M> {
         let Work {
             seen,
             matched,
+            ids,
             new,
             scan,
             ..
@@ -207,15 +258,33 @@ impl<M: MotionModel> FastSlam<M> {
         }
         p.pose = sample_gaussian3(&mean, &cov, rng);
         p.pose_cov = Matrix3::zeros();
-        for &(id, i) in matched.iter() {
-            self.ekf_update(&mut p.map, id, &p.pose, &obs[i]);
-            seen.push(id);
-        }
+        // The landmarks' updates, in one walk of the map (by id: updates of different landmarks
+        // commute, and a stable sort keeps one landmark's in the scan's order).
+        matched.sort_by_key(|&(id, _)| id);
+        ids.clear();
+        ids.extend(matched.iter().map(|&(id, _)| id));
+        let (sensor, pose) = (&self.sensor, p.pose);
+        p.map
+            .update_sorted(ids, |k, lm| ekf_from(sensor, lm, &pose, &obs[matched[k].1]));
+        seen.extend_from_slice(ids);
         for &i in new.iter() {
             if let Some(id) = self.insert_new(&mut p.map, &p.pose, &obs[i]) {
                 seen.push(id);
             }
         }
+    }
+}
+
+/// The EKF update of `lm` by `o` seen from `pose` (nothing when the prediction or the
+/// innovation covariance is degenerate).
+fn ekf_from(sensor: &RangeBearing, lm: &mut Landmark, pose: &Pose, o: &Observation) {
+    let Some(pred) = sensor.predict(pose, &lm.mean) else {
+        return;
+    };
+    let v = RangeBearing::innovation(&o.z, &pred.z);
+    let (hm_cov, s_map) = sandwich2(&pred.h_m, &lm.cov);
+    if let Some((q_inv, _)) = inverse_sym2(&(s_map + o.covariance_or(&sensor.r))) {
+        ekf_apply(lm, &hm_cov, &v, &q_inv);
     }
 }
 
