@@ -7,6 +7,7 @@ use rand_distr::StandardNormal;
 use super::pose::Pose;
 
 /// Wraps an angle to `(-π, π]`.
+#[inline]
 pub fn wrap_angle(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     if a > -PI && a <= PI {
@@ -28,6 +29,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 /// Difference `a - b` of two poses with the heading difference wrapped.
+#[inline]
 pub fn pose_error(a: &Pose, b: &Pose) -> Vector3<f64> {
     Vector3::new(a.x - b.x, a.y - b.y, wrap_angle(a.theta - b.theta))
 }
@@ -39,6 +41,7 @@ pub fn randn<R: Rng + ?Sized>(rng: &mut R) -> f64 {
 
 /// Log-density of a 2-D zero-mean Gaussian with covariance `s` at `v`; `None` if `s` is not
 /// positive definite.
+#[inline]
 pub fn gaussian_log_pdf2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
     let det = s.determinant();
     if det.is_nan() || det <= 0.0 || !det.is_finite() {
@@ -51,6 +54,7 @@ pub fn gaussian_log_pdf2(v: &Vector2<f64>, s: &Matrix2<f64>) -> Option<f64> {
 
 /// `H·Σ` and `H·Σ·Hᵀ` of a 2×2 `h` and a symmetric 2×2 `sigma` (its upper triangle read); the
 /// second is exactly symmetric.
+#[inline]
 pub(crate) fn sandwich2(h: &Matrix2<f64>, sigma: &Matrix2<f64>) -> (Matrix2<f64>, Matrix2<f64>) {
     let (s00, s01, s11) = (sigma[(0, 0)], sigma[(0, 1)], sigma[(1, 1)]);
     let (h00, h01, h10, h11) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
@@ -72,6 +76,7 @@ pub(crate) fn sandwich2(h: &Matrix2<f64>, sigma: &Matrix2<f64>) -> (Matrix2<f64>
 
 /// `H·P` and `H·P·Hᵀ` of a 2×3 `h` and a symmetric 3×3 `p` (its upper triangle read); the second
 /// is exactly symmetric.
+#[inline]
 pub(crate) fn sandwich23(h: &Matrix2x3<f64>, p: &Matrix3<f64>) -> (Matrix2x3<f64>, Matrix2<f64>) {
     let sym = |i: usize, j: usize| p[(i.min(j), i.max(j))];
     let mut hp = Matrix2x3::zeros();
@@ -89,6 +94,7 @@ pub(crate) fn sandwich23(h: &Matrix2x3<f64>, p: &Matrix3<f64>) -> (Matrix2x3<f64
 
 /// The inverse and the determinant of a symmetric 2×2 `s` (its upper triangle read) in closed
 /// form; `None` unless the determinant is positive and finite.
+#[inline]
 pub(crate) fn inverse_sym2(s: &Matrix2<f64>) -> Option<(Matrix2<f64>, f64)> {
     let (a, b, d) = (s[(0, 0)], s[(0, 1)], s[(1, 1)]);
     let det = a * d - b * b;
@@ -101,6 +107,7 @@ pub(crate) fn inverse_sym2(s: &Matrix2<f64>) -> Option<(Matrix2<f64>, f64)> {
 }
 
 /// `vᵀ·S·v` of a symmetric 2×2 `s` (its upper triangle read).
+#[inline]
 pub(crate) fn quadratic_form2(v: &Vector2<f64>, s: &Matrix2<f64>) -> f64 {
     let (a, b, d) = (s[(0, 0)], s[(0, 1)], s[(1, 1)]);
     v.x * (a * v.x + b * v.y) + v.y * (b * v.x + d * v.y)

@@ -49,12 +49,14 @@ impl Observation {
     }
 
     /// The covariance the filter uses for this observation: its own, else the sensor's `r`.
+    #[inline]
     pub fn covariance_or(&self, r: &Matrix2<f64>) -> Matrix2<f64> {
         self.cov.unwrap_or(*r)
     }
 
     /// Whether the observation's values (and its covariance, when it has one) are usable: finite,
     /// a non-negative range, a covariance symmetric within rounding and positive definite.
+    #[inline]
     pub fn is_valid(&self) -> bool {
         let values_ok = self.z.iter().all(|v| v.is_finite()) && self.z.x >= 0.0;
         values_ok
@@ -129,6 +131,7 @@ impl RangeBearing {
     }
 
     /// `g(m, s)` and its Jacobians; `None` when the landmark sits on the sensor (range 0).
+    #[inline]
     pub fn predict(&self, pose: &Pose, landmark: &Vector2<f64>) -> Option<Prediction> {
         let dx = landmark.x - pose.x;
         let dy = landmark.y - pose.y;
@@ -144,11 +147,13 @@ impl RangeBearing {
     }
 
     /// The innovation `z − ẑ` with the bearing wrapped to `(-π, π]`.
+    #[inline]
     pub fn innovation(z: &Vector2<f64>, z_hat: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(z.x - z_hat.x, wrap_angle(z.y - z_hat.y))
     }
 
     /// `g⁻¹(z, s)`: the landmark position that would produce `z` from `pose`.
+    #[inline]
     pub fn inverse(&self, pose: &Pose, z: &Vector2<f64>) -> Vector2<f64> {
         let a = pose.theta + z.y;
         Vector2::new(pose.x + z.x * a.cos(), pose.y + z.x * a.sin())

@@ -28,11 +28,13 @@ impl Pose {
     pub const ORIGIN: Pose = Pose::new(0.0, 0.0, 0.0);
 
     /// A pose from its position and heading.
+    #[inline]
     pub const fn new(x: f64, y: f64, theta: f64) -> Self {
         Self { x, y, theta }
     }
 
     /// The position.
+    #[inline]
     pub fn xy(&self) -> Vector2<f64> {
         Vector2::new(self.x, self.y)
     }
@@ -43,16 +45,19 @@ impl Pose {
     }
 
     /// `(x, y, θ)` as a column vector, the order of every pose Jacobian and covariance.
+    #[inline]
     pub fn to_vector(&self) -> Vector3<f64> {
         Vector3::new(self.x, self.y, self.theta)
     }
 
     /// The pose `(v[0], v[1], v[2])`.
+    #[inline]
     pub fn from_vector(v: &Vector3<f64>) -> Self {
         Self::new(v.x, v.y, v.z)
     }
 
     /// Whether all three values are finite.
+    #[inline]
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }

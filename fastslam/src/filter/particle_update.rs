@@ -315,6 +315,7 @@ pub(super) fn ekf_apply(
     lm.observed = lm.observed.saturating_add(1);
 }
 
+#[inline]
 pub(super) fn symmetric(m: &Matrix2<f64>) -> Matrix2<f64> {
     (m + m.transpose()) * 0.5
 }
