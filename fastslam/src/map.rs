@@ -1,25 +1,30 @@
-//! The landmark map of one particle: a persistent (copy-on-write) balanced binary tree over
-//! landmark ids, after Montemerlo et al. (2002), with `Arc`-shared nodes and leaves that each
-//! hold a block of [`LEAF`] consecutive ids.
+//! The landmark map of one particle: a persistent (copy-on-write) tree over landmark ids, after
+//! Montemerlo et al. (2002), with `Arc`-shared nodes: inner nodes of [`FANOUT`] children, leaves
+//! that each hold a block of [`LEAF`] consecutive ids.
 //!
 //! Cloning a map is O(1) (one `Arc` increment), so resampling shares maps between the copies of
-//! a particle. Reading a landmark is O(log K); changing one copies only the O(log K) nodes on the
-//! path from the root to its leaf (`Arc::make_mut`), everything else stays shared with the other
-//! particles. Ids are never reused, so the tree's depth is `⌈log₂(ids ever issued / LEAF)⌉`.
-//! Blocks of ids in a leaf make a small map (up to [`LEAF`] ids) one flat array, and a large
-//! one four levels shallower than a tree of single landmarks: fewer nodes to walk, to copy and
-//! to reference-count per update, for one copy of a leaf's block when it is shared.
+//! a particle. Reading a landmark is O(log K); changing one copies only the nodes on the path
+//! from the root to its leaf (`Arc::make_mut`), everything else stays shared with the other
+//! particles. Ids are never reused, so the tree's depth is `⌈log₁₆(ids ever issued / LEAF)⌉`:
+//! 1 up to 256 ids, 3 up to 65,536. A map of up to [`LEAF`] ids is one flat array. Wide nodes
+//! keep the path short (three inner nodes at K = 10,000 instead of ten binary ones): fewer
+//! nodes to walk, allocate and free per changed landmark, for more child pointers copied and
+//! reference-counted per node.
 
 use std::sync::Arc;
 
 use nalgebra::{Matrix2, Vector2};
 
-/// The largest landmark id a map accepts (keeps the tree at most 48 levels deep).
+/// The largest landmark id a map accepts (keeps the tree at most 12 levels deep).
 pub const MAX_ID: usize = 1 << 48;
 
 /// The ids one leaf holds (a power of two up to 32: the low bits of an id pick its slot).
 pub const LEAF: usize = 1 << LEAF_BITS;
 const LEAF_BITS: u32 = 4;
+
+/// The children of an inner node (a power of two: the next bits of an id pick the child).
+pub const FANOUT: usize = 1 << FAN_BITS;
+const FAN_BITS: u32 = 4;
 
 /// One landmark's Gaussian estimate and its existence counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,10 +116,18 @@ impl Leaf {
     }
 }
 
+/// An inner node: up to [`FANOUT`] subtrees, one per value of the id's bits at its level.
 #[derive(Debug, Clone)]
 struct Inner {
-    ch: [Option<Tree>; 2],
+    ch: [Option<Tree>; FANOUT],
     bounds: Bounds,
+}
+
+impl Inner {
+    const EMPTY: Inner = Inner {
+        ch: [const { None }; FANOUT],
+        bounds: Leaf::EMPTY.bounds,
+    };
 }
 
 /// A subtree: inner nodes down to the leaf level, leaves there.
@@ -141,17 +154,22 @@ impl Tree {
     }
 }
 
-/// The bounds of existing children; `None` when both are empty.
-fn children_bounds(ch: &[Option<Tree>; 2]) -> Option<Bounds> {
-    match (&ch[0], &ch[1]) {
-        (Some(a), Some(b)) => Some(a.bounds().merge(b.bounds())),
-        (a, b) => a.as_ref().or(b.as_ref()).map(|t| *t.bounds()),
-    }
+/// The bounds of existing children; `None` when all are empty.
+fn children_bounds(ch: &[Option<Tree>; FANOUT]) -> Option<Bounds> {
+    let mut it = ch.iter().flatten();
+    let first = *it.next()?.bounds();
+    Some(it.fold(first, |b, t| b.merge(t.bounds())))
 }
 
-/// The child bit of `id` below an inner node at `level` (1 = just above the leaves).
-fn child_bit(id: usize, level: u32) -> usize {
-    (id >> (LEAF_BITS + level - 1)) & 1
+/// The lowest id bit that picks a child below an inner node at `level` (1 = just above the
+/// leaves).
+fn child_shift(level: u32) -> u32 {
+    LEAF_BITS + (level - 1) * FAN_BITS
+}
+
+/// The child of `id` below an inner node at `level`.
+fn child_index(id: usize, level: u32) -> usize {
+    (id >> child_shift(level)) & (FANOUT - 1)
 }
 
 /// A persistent map from landmark id to [`Landmark`].
@@ -201,7 +219,9 @@ impl LandmarkMap {
     }
 
     fn capacity(&self) -> usize {
-        LEAF.checked_shl(self.depth).unwrap_or(usize::MAX)
+        1usize
+            .checked_shl(LEAF_BITS + self.depth * FAN_BITS)
+            .unwrap_or(usize::MAX)
     }
 
     /// The landmark with id `id`, if present. O(log K).
@@ -212,7 +232,7 @@ impl LandmarkMap {
         let mut node = self.root.as_ref()?;
         for level in (1..=self.depth).rev() {
             match node {
-                Tree::Inner(n) => node = n.ch[child_bit(id, level)].as_ref()?,
+                Tree::Inner(n) => node = n.ch[child_index(id, level)].as_ref()?,
                 Tree::Leaf(_) => return None,
             }
         }
@@ -251,10 +271,10 @@ impl LandmarkMap {
         while id >= self.capacity() {
             if let Some(old) = self.root.take() {
                 let bounds = *old.bounds();
-                self.root = Some(Tree::Inner(Arc::new(Inner {
-                    ch: [Some(old), None],
-                    bounds,
-                })));
+                let mut inner = Inner::EMPTY;
+                inner.bounds = bounds;
+                inner.ch[0] = Some(old);
+                self.root = Some(Tree::Inner(Arc::new(inner)));
             }
             self.depth += 1;
         }
@@ -390,10 +410,10 @@ fn visit_rec(
             }
         }
         Tree::Inner(n) => {
-            let l = level.saturating_sub(1);
-            for (bit, c) in n.ch.iter().enumerate() {
+            let shift = child_shift(level);
+            for (i, c) in n.ch.iter().enumerate() {
                 if let Some(c) = c {
-                    visit_rec(c, l, prefix | (bit << (LEAF_BITS + l)), prune, visit);
+                    visit_rec(c, level - 1, prefix | (i << shift), prune, visit);
                 }
             }
         }
@@ -433,13 +453,10 @@ fn put_rec(
     }
     let mut node = match slot.take() {
         Some(Tree::Inner(n)) => n,
-        _ => Arc::new(Inner {
-            ch: [None, None],
-            bounds: Leaf::EMPTY.bounds,
-        }),
+        _ => Arc::new(Inner::EMPTY),
     };
     let n = Arc::make_mut(&mut node);
-    let res = put_rec(&mut n.ch[child_bit(id, level)], id, level - 1, value);
+    let res = put_rec(&mut n.ch[child_index(id, level)], id, level - 1, value);
     if let Some(b) = children_bounds(&n.ch) {
         n.bounds = b;
         *slot = Some(Tree::Inner(node));
@@ -471,7 +488,7 @@ fn update_rec(
         }
         Tree::Inner(inner) if level > 0 => {
             let n = Arc::make_mut(inner);
-            let Some(c) = n.ch[child_bit(id, level)].as_mut() else {
+            let Some(c) = n.ch[child_index(id, level)].as_mut() else {
                 return false;
             };
             let done = update_rec(c, id, level - 1, bounds, f);
@@ -556,10 +573,9 @@ fn count_nodes(n: &Tree) -> usize {
 fn shared_rec(a: Option<&Tree>, b: Option<&Tree>) -> usize {
     match (a, b) {
         (Some(a), Some(b)) if a.ptr_eq(b) => count_nodes(a),
-        (Some(Tree::Inner(a)), Some(Tree::Inner(b))) => {
-            shared_rec(a.ch[0].as_ref(), b.ch[0].as_ref())
-                + shared_rec(a.ch[1].as_ref(), b.ch[1].as_ref())
-        }
+        (Some(Tree::Inner(a)), Some(Tree::Inner(b))) => (a.ch.iter().zip(&b.ch))
+            .map(|(a, b)| shared_rec(a.as_ref(), b.as_ref()))
+            .sum(),
         _ => 0,
     }
 }
@@ -589,10 +605,10 @@ impl<'a> Iterator for Iter<'a> {
             match node {
                 Tree::Leaf(l) => self.leaf = Some((l, prefix, l.present)),
                 Tree::Inner(n) => {
-                    let l = level.saturating_sub(1);
-                    for bit in [1usize, 0] {
-                        if let Some(c) = &n.ch[bit] {
-                            self.stack.push((c, l, prefix | (bit << (LEAF_BITS + l))));
+                    let shift = child_shift(level);
+                    for (i, c) in n.ch.iter().enumerate().rev() {
+                        if let Some(c) = c {
+                            self.stack.push((c, level - 1, prefix | (i << shift)));
                         }
                     }
                 }

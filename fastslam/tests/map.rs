@@ -36,14 +36,15 @@ fn clone_then_modify_leaves_the_other_unchanged() {
 
 #[test]
 fn an_update_copies_only_one_path() {
-    // (landmarks, id to update): after the update the copies share all but depth + 1 nodes.
-    for (k, id) in [
-        (1usize, 0usize),
-        (2, 1),
-        (100, 42),
-        (1000, 999),
-        (4096, 0),
-        (10_000, 5000),
+    // (landmarks, id to update, depth of leaves of 16 under nodes of 16): after the update the
+    // copies share all but depth + 1 nodes.
+    for (k, id, depth) in [
+        (1usize, 0usize, 0u32),
+        (2, 1, 0),
+        (100, 42, 1),
+        (1000, 999, 2),
+        (4096, 0, 2),
+        (10_000, 5000, 3),
     ] {
         let mut a = LandmarkMap::new();
         for i in 0..k {
@@ -58,7 +59,7 @@ fn an_update_copies_only_one_path() {
         assert!(b.update(id, |l| l.count += 1));
         let unshared = b.node_count() - a.shared_nodes(&b);
         assert_eq!(unshared, a.depth() as usize + 1, "K = {k}: copied nodes");
-        assert!(a.depth() as f64 <= (k as f64).log2().ceil() + 1e-9);
+        assert_eq!(a.depth(), depth, "K = {k}: depth");
         assert_eq!(a.get(id).unwrap().count, 1);
         assert_eq!(b.get(id).unwrap().count, 2);
     }
