@@ -537,8 +537,8 @@ fn update_sorted_rec(
             let n = Arc::make_mut(inner);
             let (mut done, mut at) = (0, 0);
             while at < ids.len() {
-                let child = child_bit(ids[at], level);
-                let len = ids[at..].partition_point(|&id| child_bit(id, level) == child);
+                let child = child_index(ids[at], level);
+                let len = ids[at..].partition_point(|&id| child_index(id, level) == child);
                 if let Some(c) = n.ch[child].as_mut() {
                     let chunk = &ids[at..at + len];
                     done += update_sorted_rec(c, chunk, first + at, level - 1, bounds, f);
