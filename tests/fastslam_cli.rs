@@ -104,3 +104,33 @@ fn bad_arguments_fail_with_one_message() {
         assert!(stderr.contains("error"), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn bench_finds_the_data_sets_from_anywhere_or_says_which_flag_to_pass() {
+    let elsewhere = tempfile::tempdir().unwrap();
+    let missing = Command::cargo_bin("khepera")
+        .unwrap()
+        .current_dir(elsewhere.path())
+        .args(["bench", "--runs", "1", "--max-particles", "1", "--data"])
+        .arg(elsewhere.path())
+        .assert()
+        .failure();
+    let stderr = String::from_utf8(missing.get_output().stderr.clone()).unwrap();
+    assert!(
+        stderr.contains("bailey-webmap") && stderr.contains("--data DIR"),
+        "{stderr}"
+    );
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data");
+    let ok = Command::cargo_bin("khepera")
+        .unwrap()
+        .current_dir(elsewhere.path())
+        .args(["bench", "--runs", "1", "--max-particles", "1", "--data"])
+        .arg(&data)
+        .assert()
+        .success();
+    let stdout = String::from_utf8(ok.get_output().stdout.clone()).unwrap();
+    assert!(
+        stdout.contains("| PythonRobotics scenario, fastslam2"),
+        "{stdout}"
+    );
+}

@@ -22,6 +22,10 @@ pub struct Args {
     /// Seed of every run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The directory holding the data sets (`bailey-webmap/`, `victoria-park/`); by default
+    /// the repository's `data/`.
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<std::path::PathBuf>,
 }
 
 /// One workload: name, particles, the work it does (particle-steps), the peer's figure.
@@ -59,8 +63,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         resample,
         seed: args.seed,
     };
+    let data_set = |name: &str| {
+        let dir = match &args.data {
+            Some(dir) => dir.join(name),
+            None => default_data(name),
+        };
+        if !dir.is_dir() {
+            anyhow::bail!(
+                "no data set {name}/ at {}: run from the repository or pass --data DIR, the \
+                 directory holding bailey-webmap/ and victoria-park/ (the repository's data/)",
+                dir.display()
+            );
+        }
+        Ok(dir)
+    };
     let mut rows = Vec::new();
-    let sc = bailey::Scenario::load(&default_data("bailey-webmap"))?;
+    let sc = bailey::Scenario::load(&data_set("bailey-webmap")?)?;
     let bailey_peer = [
         (
             100,
@@ -114,7 +132,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     if args.victoria_park {
-        let data = victoria_park::Data::load(&default_data("victoria-park"))?;
+        let data = victoria_park::Data::load(&data_set("victoria-park")?)?;
         let mut o = opts(
             100,
             Algorithm::FastSlam2,
