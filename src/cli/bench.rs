@@ -22,8 +22,8 @@ pub struct Args {
     /// Seed of every run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The directory holding the data sets (`bailey-webmap/`, `victoria-park/`); by default
-    /// the repository's `data/`.
+    /// The directory holding the data sets (`bailey-webmap/`, `victoria-park/`) [default: data
+    /// in the working directory or the repository of the executable].
     #[arg(long, value_name = "DIR")]
     pub data: Option<std::path::PathBuf>,
 }
