@@ -234,6 +234,21 @@ fn every_file_flag_refuses_an_endless_fifo_at_its_limit() {
 }
 
 #[test]
+fn demo_refuses_an_unknown_world_before_it_starts() {
+    let out = Command::new(khepera_binary())
+        .args(["demo", "--world", "nope-no-such-world"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("nope-no-such-world"), "{stderr}");
+    assert!(
+        !stderr.contains("khepera demo:"),
+        "started anyway:\n{stderr}"
+    );
+}
+
+#[test]
 fn slam_checks_its_setup_before_opening_the_port() {
     let dir = tempfile::tempdir().unwrap();
     let garbage = dir.path().join("garbage.txt");

@@ -196,6 +196,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // line can carry an earlier time), hence the second's margin.
     let began = std::time::SystemTime::now() - Duration::from_secs(1);
     let (world, settings) = resolve(&args);
+    // Checked before anything starts, so that a wrong --world is the only thing printed.
+    khepera::slam::world::World::load(&world)?;
     eprintln!(
         "khepera demo: the emulated robot on {world} (seed {}), {} SLAM on its pty ...",
         args.emu_seed,
