@@ -77,7 +77,7 @@ enum Outcome {
 }
 
 /// Buffers every update reuses, so that once they have grown the steady-state update allocates
-/// nothing per particle (known and greedy association; the joint and sampled searches allocate).
+/// nothing per particle, whatever the association (`tests/alloc.rs`).
 #[derive(Debug, Default)]
 struct Scratch {
     obs: Vec<Observation>,
