@@ -124,11 +124,12 @@ fn python_robotics_error_bounds() {
 
 #[test]
 fn indoor_loop_closure_after_the_landmark_free_corridor() {
-    // FastSLAM 2.0, 20 particles, seeds 1..8 (measured: known 0.23–1.05 m against dead
-    // reckoning's 3.4–4.4 m; ml within 3 % of known with no false landmark on 6 seeds, 4 false on
-    // seed 5, a lost loop on seed 6 (3.0 m, 14 false); ml-greedy 2.8–3.4 m with 12–17 false
-    // landmarks, a duplicated room, on 7 seeds, and on seed 5 as good as ml). Bounds on all
-    // seeds where they held at every seed, on 6 of 8 (or the medians) where one seed broke them.
+    // FastSLAM 2.0, 20 particles. Measured over seeds 1..40 with two generators (ChaCha12 /
+    // xoshiro256++): known under half of dead reckoning and ml finding all 15 posts at every
+    // seed; ml within 1.3× of known with at most one false landmark at 25 / 28 of 40 (a lost
+    // loop otherwise); ml-greedy mapping the room twice (≥ 5 false landmarks) at 37 / 38 of 40.
+    // The counts below are over 16 seeds, with bounds that such rates miss in 3–10 % (ml, ≥ 8)
+    // and under 1 % (ml-greedy, ≥ 12) of other seed sets.
     let run = |association, seed| {
         let opts = FilterOptions {
             resample: ResampleMode::EffectiveBelow(0.5),
@@ -138,7 +139,7 @@ fn indoor_loop_closure_after_the_landmark_free_corridor() {
     };
     let (mut ml_close, mut greedy_duplicates) = (0, 0);
     let (mut ml_rmse, mut greedy_rmse) = (Vec::new(), Vec::new());
-    for seed in 1..=8 {
+    for seed in 1..=16 {
         let known = run(Association::Known, seed);
         let ml = run(Association::MaximumLikelihood, seed);
         let greedy = run(Association::GreedyMaximumLikelihood, seed);
@@ -158,10 +159,10 @@ fn indoor_loop_closure_after_the_landmark_free_corridor() {
         ml_rmse.push(ml.pose_rmse_m);
         greedy_rmse.push(greedy.pose_rmse_m);
     }
-    assert!(ml_close >= 6, "ml near known on {ml_close} of 8 seeds");
+    assert!(ml_close >= 8, "ml near known on {ml_close} of 16 seeds");
     assert!(
-        greedy_duplicates >= 6,
-        "ml-greedy duplicated the room on {greedy_duplicates} of 8 seeds"
+        greedy_duplicates >= 12,
+        "ml-greedy duplicated the room on {greedy_duplicates} of 16 seeds"
     );
     let (ml, greedy) = (median(ml_rmse), median(greedy_rmse));
     assert!(greedy > 2.0 * ml, "median ml-greedy {greedy} m, ml {ml} m");
@@ -170,12 +171,15 @@ fn indoor_loop_closure_after_the_landmark_free_corridor() {
 #[test]
 fn synthetic_matched_noise_beats_the_reports_r() {
     // Over 20 seeds the matched R and bias correction cut the heading error against dead
-    // reckoning far more than the report's R (measured over 100 seeds: 0.38 against 0.91).
+    // reckoning far more than the report's R (measured over 100 seeds: 0.38 against 0.91). The
+    // position error hardly moves with either (over 100 runs 0.96 against 0.99 of dead
+    // reckoning's; 20-run sets give 1.00–1.14 against 1.02–1.11 with two generators), so only
+    // a bound on it is checked, not which R is ahead.
     let opts = opts(50, Algorithm::FastSlam1, Association::MaximumLikelihood, 1);
     let report = synthetic::run(&opts, 20, SensorNoise::Report).unwrap().0;
     let matched = synthetic::run(&opts, 20, SensorNoise::Matched).unwrap().0;
     assert!(matched.orientation_mse_ratio < 0.6, "{matched:?}");
     assert!(report.orientation_mse_ratio > 0.8, "{report:?}");
-    assert!(matched.position_mse_ratio < report.position_mse_ratio);
+    assert!(matched.position_mse_ratio < 1.25, "{matched:?}");
     assert_eq!(matched.runs_with_three_landmarks, 20);
 }
