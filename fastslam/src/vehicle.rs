@@ -327,16 +327,15 @@ impl MotionModel for Bicycle {
     ) {
         let std = self.noise.control_std(u);
         trig::in_lanes(poses, |group| {
-            let mut drawn = [*u; trig::LANES];
-            let (mut course, mut steer) = ([0.0; trig::LANES], [0.0; trig::LANES]);
+            let (mut drawn, mut course) = ([*u; trig::LANES], [0.0; trig::LANES]);
             for (i, p) in group.iter().enumerate() {
                 if let Some(p) = p {
                     drawn[i] = SteerNoise::draw(u, std, rng);
-                    (course[i], steer[i]) = (drawn[i].steer + p.theta, drawn[i].steer);
+                    course[i] = drawn[i].steer + p.theta;
                 }
             }
             let (s, c) = trig::sin_cos_lanes(course);
-            let sin_steer = trig::sin_cos_lanes(steer).0;
+            let sin_steer = trig::sin_cos_lanes(drawn.map(|d| d.steer)).0;
             for (i, p) in group.iter_mut().enumerate() {
                 if let Some(p) = p {
                     **p = self.moved(p, &drawn[i], (s[i], c[i]), sin_steer[i]);
