@@ -10,6 +10,7 @@ use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
 
 use super::simrun::{self, SimStep, Truth};
+use super::FilterRng;
 use super::{read_text, ExperimentError, FilterOptions, SimTrace};
 use crate::fastslam::{
     p0_from_gate, randn, wrap_angle, Bicycle, FastSlam, MotionModel, PerceptualRange, Pose,
@@ -306,7 +307,7 @@ pub fn run(
         half_fov: std::f64::consts::FRAC_PI_2,
     });
     let slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
-    let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x2545_f491_4f6c_dd1d);
+    let mut rng = FilterRng::seed_from_u64(opts.seed ^ 0x2545_f491_4f6c_dd1d);
     let view: Vec<_> = steps
         .iter()
         .map(|s| s.view(heading_known.then_some(s.truth.theta)))

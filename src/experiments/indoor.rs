@@ -11,6 +11,7 @@ use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
 
 use super::simrun::{self, SimStep, Truth};
+use super::FilterRng;
 use super::{ExperimentError, FilterOptions, SimTrace};
 use crate::fastslam::{
     p0_from_gate, randn, wrap_angle, FastSlam, MotionModel, PerceptualRange, Pose, RangeBearing,
@@ -148,7 +149,7 @@ pub fn run(opts: &FilterOptions) -> Result<SimTrace, ExperimentError> {
     let p0 = p0_from_gate(&sensor.r, 16.0);
     let start = Pose::new(START.0, START.1, START.2);
     let slam = FastSlam::new(motion(), sensor, opts.config(p0), start)?;
-    let mut rng = StdRng::seed_from_u64(opts.seed ^ 0x1d00_4e55);
+    let mut rng = FilterRng::seed_from_u64(opts.seed ^ 0x1d00_4e55);
     let view: Vec<_> = steps.iter().map(|s| s.view(None)).collect();
     let truth = Truth {
         scenario: "indoor".into(),

@@ -6,13 +6,14 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
-use rand::{rngs::StdRng, SeedableRng};
+use rand::SeedableRng;
 use serde::Serialize;
 
 use super::csv_files::{
     read_controls, read_landmarks, read_observations, read_truth, ControlRow, LandmarkRow, TruthRow,
 };
 use super::metrics::nees2;
+use super::FilterRng;
 use super::{ExperimentError, FilterOptions};
 use crate::fastslam::{
     merge_by_time, p0_from_gate, pose_error, Association, Event, FastSlam, Landmark, MotionModel,
@@ -181,7 +182,7 @@ pub fn run(
     let (t0, t_end) = (data.controls[0].t, data.controls[data.controls.len() - 1].t);
     let start = interpolate(&data.truth, t0).unwrap_or(params.initial_pose);
     let mut slam = FastSlam::new(motion, sensor, config, start)?;
-    let mut rng = StdRng::seed_from_u64(super::python_robotics::filter_seed(opts.seed));
+    let mut rng = FilterRng::seed_from_u64(super::python_robotics::filter_seed(opts.seed));
     let control = |r: &ControlRow| VelocityControl {
         v: r.v,
         omega: r.omega,

@@ -23,6 +23,10 @@ pub mod simrun;
 pub mod synthetic;
 pub mod victoria_park;
 
+/// The filters' random number generator: rand's xoshiro256++, made for simulation and several
+/// times cheaper per draw than `StdRng` (ChaCha12); the scenarios' simulated data keep `StdRng`.
+pub type FilterRng = rand::rngs::Xoshiro256PlusPlus;
+
 /// Errors of the scenario runners.
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {

@@ -6,6 +6,7 @@ use nalgebra::Vector2;
 use rand::{rngs::StdRng, SeedableRng};
 
 use super::simrun::{self, Step, Truth};
+use super::FilterRng;
 use super::{ExperimentError, FilterOptions, SimTrace};
 use crate::fastslam::{
     randn, wrap_angle, FastSlam, MotionModel, Observation, PerceptualRange, Pose, RangeBearing,
@@ -189,7 +190,7 @@ pub fn run_with(
     let p0 = crate::fastslam::p0_from_gate(&sensor.r, 16.0);
     let sensor = sensor.with_field_of_view(field_of_view());
     let slam = FastSlam::new(motion, sensor, opts.config(p0), Pose::ORIGIN)?;
-    let mut rng = StdRng::seed_from_u64(filter_seed(opts.seed));
+    let mut rng = FilterRng::seed_from_u64(filter_seed(opts.seed));
     let view: Vec<Step<'_, VelocityControl>> = steps
         .iter()
         .map(|s| Step {

@@ -5,9 +5,10 @@
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
-use rand::{rngs::StdRng, Rng};
+use rand::Rng;
 
 use super::metrics::{landmark_rmse, match_landmarks, mean_or_nan, nees2, rmse};
+use super::FilterRng;
 use super::{algorithm_name, association_name, FilterOptions, SimReport, SimTrace};
 use crate::fastslam::{randn, wrap_angle, Association, FastSlam, MotionModel, Observation, Pose};
 
@@ -149,7 +150,7 @@ pub fn run<M: MotionModel>(
     steps: &[Step<'_, M::Control>],
     truth: Truth,
     opts: &FilterOptions,
-    rng: &mut StdRng,
+    rng: &mut FilterRng,
 ) -> SimTrace {
     let mut filter_time = Duration::ZERO;
     let mut est = Vec::with_capacity(steps.len());

@@ -13,6 +13,7 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 use rand::{rngs::StdRng, RngExt, SeedableRng};
 use serde::Serialize;
 
+use super::FilterRng;
 use super::{error_chart, path_with_ends, pt, ExperimentError, FilterOptions};
 use crate::fastslam::{
     pose_error, wrap_angle, Cloud, FastSlam, MotionModel, Observation, Pose, PoseIncrement,
@@ -191,7 +192,7 @@ pub fn run_once(
     noise: SensorNoise,
 ) -> Result<SyntheticTrace, ExperimentError> {
     let mut sim = StdRng::seed_from_u64(seed);
-    let mut frng = StdRng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut frng = FilterRng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let model = motion();
     let start = Pose::new(0.0, 0.0, PI / 2.0);
     let mut config = opts.config(P0);

@@ -9,10 +9,11 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
-use rand::{rngs::StdRng, SeedableRng};
+use rand::SeedableRng;
 use serde::Serialize;
 
 use super::metrics::{fit_rigid, fit_rigid_with_offset, mean_or_nan, nees2, Rigid2};
+use super::FilterRng;
 use super::{
     algorithm_name, association_name, parse_rows, pt, read_text, Column, ExperimentError,
     FilterOptions,
@@ -246,7 +247,7 @@ pub fn run(
     let mut config = opts.config(p0_from_gate(&sensor.r, params.new_landmark_d2));
     config.negative_evidence = params.negative_evidence;
     let mut slam = FastSlam::new(motion, sensor, config, Pose::ORIGIN)?;
-    let mut rng = StdRng::seed_from_u64(opts.seed);
+    let mut rng = FilterRng::seed_from_u64(opts.seed);
     let t0 = data.inputs[0][0];
     let t_end = params.max_time.map_or(f64::INFINITY, |m| t0 + m);
     let controls = data.inputs.iter().map(|&[t, v, steer]| {
