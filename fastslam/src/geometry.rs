@@ -28,6 +28,17 @@ pub fn wrap_angle(a: f64) -> f64 {
     r
 }
 
+/// [`wrap_angle`] of each lane, branch-free while every lane is in range already.
+#[inline(always)]
+pub(crate) fn wrap_lanes<const N: usize>(a: [f64; N]) -> [f64; N] {
+    use std::f64::consts::PI;
+    if a.iter().all(|&v| v > -PI && v <= PI) {
+        a
+    } else {
+        a.map(wrap_angle)
+    }
+}
+
 /// Difference `a - b` of two poses with the heading difference wrapped.
 #[inline]
 pub fn pose_error(a: &Pose, b: &Pose) -> Vector3<f64> {

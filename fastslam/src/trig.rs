@@ -10,6 +10,8 @@
 //! `2³⁰` the reduction loses accuracy, so such angles (never a heading or a steering angle)
 //! go to libm.
 
+use std::iter::Fuse;
+
 /// The angles evaluated together by [`sin_cos_lanes`].
 pub(crate) const LANES: usize = 4;
 
@@ -70,26 +72,43 @@ pub(crate) fn sin_cos_lanes(x: [f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
     }
 }
 
-/// Calls `f` with the items of `items` in groups of [`LANES`], in order (the last group padded
-/// with `None`): the shape [`sin_cos_lanes`] takes. Allocates nothing.
-#[inline]
-pub(crate) fn in_lanes<'a, T: 'a>(
-    items: impl Iterator<Item = &'a mut T>,
-    mut f: impl FnMut(&mut [Option<&'a mut T>; LANES]),
-) {
-    let mut group: [Option<&'a mut T>; LANES] = Default::default();
-    let mut filled = 0;
-    for item in items {
-        group[filled] = Some(item);
-        filled += 1;
-        if filled == LANES {
-            f(&mut group);
-            group = Default::default();
-            filled = 0;
-        }
+/// A quarter turn's neighbourhood where the sine needs no reduction: `x·2/π` rounds to 0 below
+/// it, so [`sin_lanes`] gives the bits of [`sin_cos`] from the polynomial alone.
+const SMALL: f64 = 0.78;
+
+/// The sines of [`LANES`] angles, lane by lane the bits of [`sin_cos`]`.0`; without the
+/// reduction and the cosine when every `|x| < 0.78` (a steering angle, say).
+#[inline(always)]
+pub(crate) fn sin_lanes(x: [f64; LANES]) -> [f64; LANES] {
+    if x.iter().all(|a| a.abs() < SMALL) {
+        // Quadrant 0: the reduced angle is |x| itself and only the sign of x applies.
+        x.map(|a| f64::from_bits(sin_of_reduced(a.abs()).to_bits() ^ (a.to_bits() & (1 << 63))))
+    } else {
+        sin_cos_lanes(x).0
     }
-    if filled > 0 {
-        f(&mut group);
+}
+
+/// The items of `items` in groups of [`LANES`], in order, the last group padded with `None`:
+/// the shape [`sin_cos_lanes`] takes. Allocates nothing.
+#[inline(always)]
+pub(crate) fn lanes<'a, T: 'a, I: Iterator<Item = &'a mut T>>(items: I) -> Lanes<Fuse<I>> {
+    Lanes(items.fuse())
+}
+
+/// The iterator of [`lanes`].
+pub(crate) struct Lanes<I>(I);
+
+impl<'a, T: 'a, I: Iterator<Item = &'a mut T>> Iterator for Lanes<I> {
+    type Item = [Option<&'a mut T>; LANES];
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<Self::Item> {
+        let mut group: Self::Item = Default::default();
+        group[0] = Some(self.0.next()?);
+        for slot in &mut group[1..] {
+            *slot = self.0.next();
+        }
+        Some(group)
     }
 }
 
@@ -101,12 +120,7 @@ fn reduced_sin_cos(x: f64) -> (f64, f64) {
     let quadrant = shifted.to_bits();
     let y = shifted - ROUNDER;
     let r = ((xa - y * DP1) - y * DP2) - y * DP3;
-    let (r2, r4) = (r * r, r * r * (r * r));
-    let r8 = r4 * r4;
-    let poly =
-        |k: &[f64; 6]| (k[3] * r2 + k[2]) * r4 + ((k[5] * r2 + k[4]) * r8 + (k[1] * r2 + k[0]));
-    let s = r + r * r2 * poly(&SIN);
-    let c = (1.0 - 0.5 * r2) + r4 * poly(&COS);
+    let (s, c) = (sin_of_reduced(r), cos_of_reduced(r));
     // Odd quadrants swap sine and cosine; quadrants 2 and 3 flip the sine, 1 and 2 the cosine;
     // a negative angle flips the sine.
     let swap = (quadrant & 1).wrapping_neg();
@@ -119,6 +133,27 @@ fn reduced_sin_cos(x: f64) -> (f64, f64) {
         f64::from_bits(sin_bits ^ sin_sign),
         f64::from_bits(cos_bits ^ cos_sign),
     )
+}
+
+/// The polynomial in `r²` with coefficients `k`, evaluated in Estrin's order.
+#[inline(always)]
+fn poly(k: &[f64; 6], r: f64) -> f64 {
+    let (r2, r4) = (r * r, r * r * (r * r));
+    let r8 = r4 * r4;
+    (k[3] * r2 + k[2]) * r4 + ((k[5] * r2 + k[4]) * r8 + (k[1] * r2 + k[0]))
+}
+
+/// The sine of a reduced angle `|r| ≤ π/4`.
+#[inline(always)]
+fn sin_of_reduced(r: f64) -> f64 {
+    r + r * (r * r) * poly(&SIN, r)
+}
+
+/// The cosine of a reduced angle `|r| ≤ π/4`.
+#[inline(always)]
+fn cos_of_reduced(r: f64) -> f64 {
+    let (r2, r4) = (r * r, r * r * (r * r));
+    (1.0 - 0.5 * r2) + r4 * poly(&COS, r)
 }
 
 #[cfg(test)]
@@ -188,15 +223,42 @@ mod tests {
         for n in 0..10 {
             let mut items: Vec<usize> = (0..n).collect();
             let mut seen = Vec::new();
-            in_lanes(items.iter_mut(), |group| {
+            for mut group in lanes(items.iter_mut()) {
                 assert!(group[0].is_some());
                 seen.extend(group.iter_mut().flatten().map(|v| {
                     **v += 100;
                     **v - 100
                 }));
-            });
+            }
             assert_eq!(seen, (0..n).collect::<Vec<_>>());
             assert!(items.iter().enumerate().all(|(i, v)| *v == i + 100));
+        }
+    }
+
+    #[test]
+    fn sines_of_lanes_give_the_bits_of_sin_cos_on_both_paths() {
+        // Steering-sized angles (the path without reduction), the bound, and groups with one
+        // large angle (the full path).
+        let small = (-7_800..7_800).map(|i| i as f64 * 1e-4);
+        let all: Vec<f64> = small
+            .chain([
+                0.0,
+                -0.0,
+                1e-300,
+                SMALL,
+                -SMALL,
+                0.779_999_999_999,
+                2.5,
+                -40.0,
+            ])
+            .collect();
+        for group in all.chunks(LANES) {
+            let mut x = [0.1; LANES];
+            x[..group.len()].copy_from_slice(group);
+            let s = sin_lanes(x);
+            for i in 0..LANES {
+                assert_eq!(s[i].to_bits(), sin_cos(x[i]).0.to_bits(), "sin {:e}", x[i]);
+            }
         }
     }
 

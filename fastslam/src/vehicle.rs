@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Matrix3, Matrix3x2};
 use rand::Rng;
 
-use super::geometry::{randn, wrap_angle};
+use super::geometry::{randn, wrap_angle, wrap_lanes};
 use super::motion::{map_control_noise, MotionModel};
 use super::pose::Pose;
 use super::trig;
@@ -129,7 +129,7 @@ impl MotionModel for Unicycle {
         rng: &mut R,
     ) {
         let std = self.control_std(u);
-        trig::in_lanes(poses, |group| {
+        for mut group in trig::lanes(poses) {
             let headings = group
                 .each_ref()
                 .map(|p| p.as_ref().map_or(0.0, |p| p.theta));
@@ -139,7 +139,7 @@ impl MotionModel for Unicycle {
                     **p = Self::moved(p, &draw_velocity(u, std, rng), (s[i], c[i]));
                 }
             }
-        });
+        }
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
@@ -325,23 +325,30 @@ impl MotionModel for Bicycle {
         u: &SteerControl,
         rng: &mut R,
     ) {
+        const N: usize = trig::LANES;
         let std = self.noise.control_std(u);
-        trig::in_lanes(poses, |group| {
-            let (mut drawn, mut course) = ([*u; trig::LANES], [0.0; trig::LANES]);
+        for mut group in trig::lanes(poses) {
+            let ([mut x, mut y, mut theta], mut v, mut steer) =
+                ([[0.0; N]; 3], [u.v; N], [u.steer; N]);
             for (i, p) in group.iter().enumerate() {
                 if let Some(p) = p {
-                    drawn[i] = SteerNoise::draw(u, std, rng);
-                    course[i] = drawn[i].steer + p.theta;
+                    let drawn = SteerNoise::draw(u, std, rng);
+                    (x[i], y[i], theta[i]) = (p.x, p.y, p.theta);
+                    (v[i], steer[i]) = (drawn.v, drawn.steer);
                 }
             }
-            let (s, c) = trig::sin_cos_lanes(course);
-            let sin_steer = trig::sin_cos_lanes(drawn.map(|d| d.steer)).0;
+            let (s, c) = trig::sin_cos_lanes(std::array::from_fn(|i| steer[i] + theta[i]));
+            let sin_steer = trig::sin_lanes(steer);
+            let travel: [f64; N] = std::array::from_fn(|i| v[i] * u.dt);
+            let heading: [f64; N] = wrap_lanes(std::array::from_fn(|i| {
+                theta[i] + travel[i] * sin_steer[i] / self.wheel_base
+            }));
             for (i, p) in group.iter_mut().enumerate() {
                 if let Some(p) = p {
-                    **p = self.moved(p, &drawn[i], (s[i], c[i]), sin_steer[i]);
+                    **p = Pose::new(x[i] + travel[i] * c[i], y[i] + travel[i] * s[i], heading[i]);
                 }
             }
-        });
+        }
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {

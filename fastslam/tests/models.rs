@@ -2,8 +2,8 @@
 //! `process_noise` against the sample covariance of `sample` (seeded, so deterministic).
 
 use khepera_fastslam::{
-    pose_error, Ackermann, Bicycle, DiffDrive, MotionModel, Pose, PoseIncrement, SteerControl,
-    SteerNoise, Unicycle, VelocityControl, WheelTravel,
+    pose_error, wrap_angle, Ackermann, Bicycle, DiffDrive, MotionModel, Pose, PoseIncrement,
+    SteerControl, SteerNoise, Unicycle, VelocityControl, WheelTravel,
 };
 use nalgebra::{Matrix3, Vector3};
 use rand::{rngs::StdRng, SeedableRng};
@@ -39,10 +39,14 @@ fn check<M: MotionModel>(name: &str, model: &M, pose: Pose, u: &M::Control) {
         (cov - q).norm() / scale < 0.08,
         "{name}: sample covariance {cov:?} vs process noise {q:?}"
     );
-    // `sample_each` (a model's batch over many poses) draws exactly what `sample` draws pose by
-    // pose from the same seed.
+    // `sample_each` (a model's batch over many poses, in lanes of four) draws exactly what
+    // `sample` draws pose by pose from the same seed; the headings go once round the circle, so
+    // some successors cross ±π.
     let starts: Vec<Pose> = (0..50)
-        .map(|i| pose + Vector3::new(0.1 * i as f64, -0.05 * i as f64, 0.02 * i as f64))
+        .map(|i| {
+            let p = pose + Vector3::new(0.1 * i as f64, -0.05 * i as f64, 0.13 * i as f64);
+            Pose::new(p.x, p.y, wrap_angle(p.theta))
+        })
         .collect();
     let mut rng = StdRng::seed_from_u64(7);
     let one_by_one: Vec<Pose> = starts
@@ -135,6 +139,21 @@ fn motion_models_are_consistent() {
         &SteerControl {
             v: 3.0,
             steer: 0.2,
+            dt: 0.025,
+        },
+    );
+    check(
+        "bicycle steering hard",
+        &Bicycle {
+            wheel_base: 4.0,
+            noise: SteerNoise::new(0.05, 0.01),
+        },
+        pose,
+        // Steering std ≈ 0.06 rad around 0.76: the batch's sines take both paths (below and
+        // above the 0.78 rad where the reduction starts to be needed).
+        &SteerControl {
+            v: 3.0,
+            steer: 0.76,
             dt: 0.025,
         },
     );
