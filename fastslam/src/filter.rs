@@ -16,6 +16,8 @@ use super::FastSlamError;
 
 mod particle_update;
 
+use particle_update::Proposal;
+
 /// One particle: a pose hypothesis, its log-weight and its own (shared copy-on-write) map.
 #[derive(Debug, Clone)]
 pub struct Particle {
@@ -86,6 +88,8 @@ struct Scratch {
     index: Vec<usize>,
     particles: Vec<Particle>,
     work: Work,
+    /// FastSLAM 2.0, known association: the proposals of a group of particles.
+    group: Vec<Proposal>,
 }
 
 /// The per-particle buffers of one update.
@@ -93,13 +97,12 @@ struct Scratch {
 struct Work {
     /// The landmarks the scan observed.
     seen: Vec<usize>,
-    /// The pairings (landmark, observation's index); FastSLAM 2.0 applies them once the pose
-    /// is sampled.
+    /// FastSLAM 1.0, known association: the pairings (landmark, observation's index).
     matched: Vec<(usize, usize)>,
     /// The pairings' landmarks, sorted.
     ids: Vec<usize>,
-    /// FastSLAM 2.0: the indices of the observations of new landmarks.
-    new: Vec<usize>,
+    /// FastSLAM 2.0: the particle's proposal.
+    proposal: Proposal,
     /// The scan's misses: landmark and whether it was tentative.
     missed: Vec<(usize, bool)>,
     /// FastSLAM 1.0, known association: what each observation did.
@@ -122,6 +125,10 @@ pub struct FastSlam<M: MotionModel> {
     joint_gates: Vec<f64>,
     scratch: Scratch,
 }
+
+/// FastSLAM 2.0 with known association: the particles whose proposals are computed together,
+/// interleaved (their chains of dependent operations overlap in the processor).
+const PROPOSAL_GROUP: usize = 4;
 
 /// The most pairings per scan with their own joint gate (beyond, the gate grows linearly).
 const JOINT_GATES: usize = 64;
@@ -302,15 +309,27 @@ impl<M: MotionModel> FastSlam<M> {
         s.observed.clear();
         s.observed.extend(s.obs.iter().map(|o| o.z));
         let mut particles = std::mem::take(&mut self.particles);
-        for p in &mut particles {
-            let w = &mut s.work;
-            w.seen.clear();
-            match self.config.algorithm {
-                Algorithm::FastSlam1 => self.update_fs1(p, &s.obs, rng, w),
-                Algorithm::FastSlam2 => self.update_fs2(p, &s.obs, rng, w),
+        let grouped = self.config.algorithm == Algorithm::FastSlam2
+            && self.config.association == Association::Known;
+        let group_size = if grouped { PROPOSAL_GROUP } else { 1 };
+        s.group.resize_with(group_size, Proposal::default);
+        for group in particles.chunks_mut(group_size) {
+            if grouped {
+                self.propose_known_group(group, &s.obs, &mut s.group);
             }
-            if let Some(fov) = &fov {
-                existence::apply_misses(p, &w.seen, &s.observed, fov, &rules, &mut w.missed);
+            for (p, proposal) in group.iter_mut().zip(s.group.iter_mut()) {
+                let w = &mut s.work;
+                w.seen.clear();
+                match self.config.algorithm {
+                    Algorithm::FastSlam1 => self.update_fs1(p, &s.obs, rng, w),
+                    Algorithm::FastSlam2 if grouped => {
+                        self.finish_fs2(p, &s.obs, proposal, rng, &mut w.seen, &mut w.ids)
+                    }
+                    Algorithm::FastSlam2 => self.update_fs2(p, &s.obs, rng, w),
+                }
+                if let Some(fov) = &fov {
+                    existence::apply_misses(p, &w.seen, &s.observed, fov, &rules, &mut w.missed);
+                }
             }
         }
         self.particles = particles;

@@ -128,17 +128,38 @@ pub(crate) fn quadratic_form2(v: &Vector2<f64>, s: &Matrix2<f64>) -> f64 {
 /// heading noise) is handled by a tiny diagonal jitter; a non-finite one yields the mean.
 pub fn sample_gaussian3<R: Rng + ?Sized>(mean: &Pose, cov: &Matrix3<f64>, rng: &mut R) -> Pose {
     let sym = (cov + cov.transpose()) * 0.5;
-    let z = Vector3::new(randn(rng), randn(rng), randn(rng));
+    let z = [randn(rng), randn(rng), randn(rng)];
     let scale = sym.diagonal().amax().max(1e-300);
     for jitter in [0.0, 1e-12, 1e-9, 1e-6] {
         let m = sym + Matrix3::identity() * (jitter * scale);
-        if let Some(ch) = m.cholesky() {
-            let mut p = *mean + ch.l() * z;
+        if let Some([l00, l10, l11, l20, l21, l22]) = cholesky3(&m) {
+            // `L·z` as nalgebra's product sums it (column by column), the upper zeros included.
+            let zero = 0.0;
+            let d = Vector3::new(
+                (l00 * z[0] + zero * z[1]) + zero * z[2],
+                (l10 * z[0] + l11 * z[1]) + zero * z[2],
+                (l20 * z[0] + l21 * z[1]) + l22 * z[2],
+            );
+            let mut p = *mean + d;
             p.theta = wrap_angle(p.theta);
             return p;
         }
     }
     *mean
+}
+
+/// The lower Cholesky factor `[l00, l10, l11, l20, l21, l22]` of a symmetric 3×3 `m` (its lower
+/// triangle read) by nalgebra's `Cholesky` algorithm unrolled: the same operations in the same
+/// order, so the same bits; `None` when a pivot is not positive (or not a number).
+#[inline]
+fn cholesky3(m: &Matrix3<f64>) -> Option<[f64; 6]> {
+    let pivot = |v: f64| (v > 0.0).then(|| v.sqrt());
+    let l00 = pivot(m[(0, 0)])?;
+    let (l10, l20) = (m[(1, 0)] / l00, m[(2, 0)] / l00);
+    let l11 = pivot(m[(1, 1)] - l10 * l10)?;
+    let l21 = (m[(2, 1)] - l10 * l20) / l11;
+    let l22 = pivot((m[(2, 2)] - l20 * l20) - l21 * l21)?;
+    Some([l00, l10, l11, l20, l21, l22])
 }
 
 /// `log Σ exp(xᵢ)` computed stably; `-∞` for an empty slice or all `-∞`.
@@ -217,6 +238,64 @@ mod tests {
         assert!((quadratic_form2(&v, &inv) - (v.transpose() * inv * v)[(0, 0)]).abs() < 1e-12);
         assert!(inverse_sym2(&Matrix2::new(1.0, 2.0, 2.0, 1.0)).is_none());
         assert!(inverse_sym2(&Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)).is_none());
+    }
+
+    #[test]
+    fn cholesky3_gives_nalgebras_bits() {
+        // Random symmetric matrices: positive definite, semi-definite, indefinite, with zeros
+        // and signed zeros; the factor where nalgebra finds one, `None` where it does not.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for i in 0..200_000 {
+            let a = Matrix3::from_fn(|_, _| next() * 10f64.powi((i % 7) - 3));
+            let mut m = match i % 4 {
+                0 => a * a.transpose(),
+                1 => a + a.transpose(),
+                2 => {
+                    let v = a.column(0);
+                    v * v.transpose()
+                }
+                _ => a * a.transpose() + Matrix3::identity() * 1e-12,
+            };
+            if i % 11 == 0 {
+                m[(1, 0)] = -0.0;
+                m[(0, 1)] = -0.0;
+            }
+            let ours = cholesky3(&m);
+            let theirs = m.cholesky().map(|c| {
+                let l = c.l();
+                [
+                    l[(0, 0)],
+                    l[(1, 0)],
+                    l[(1, 1)],
+                    l[(2, 0)],
+                    l[(2, 1)],
+                    l[(2, 2)],
+                ]
+            });
+            let bits = |f: Option<[f64; 6]>| f.map(|v| v.map(f64::to_bits));
+            assert_eq!(bits(ours), bits(theirs), "{m}");
+            let z = Vector3::new(next(), next(), next());
+            if let (Some(c), Some([l00, l10, l11, l20, l21, l22])) = (m.cholesky(), ours) {
+                let d = c.l() * z;
+                let zero = 0.0;
+                let mine = [
+                    (l00 * z[0] + zero * z[1]) + zero * z[2],
+                    (l10 * z[0] + l11 * z[1]) + zero * z[2],
+                    (l20 * z[0] + l21 * z[1]) + l22 * z[2],
+                ];
+                assert_eq!(mine.map(f64::to_bits), [d.x, d.y, d.z].map(f64::to_bits));
+            }
+        }
+        for bad in [f64::NAN, f64::INFINITY, 0.0, -1.0] {
+            let m = Matrix3::from_diagonal(&Vector3::new(1.0, bad, 1.0));
+            assert_eq!(cholesky3(&m).is_some(), m.cholesky().is_some(), "{bad}");
+        }
     }
 
     #[test]

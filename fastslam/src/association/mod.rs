@@ -175,6 +175,46 @@ impl Reach {
     }
 }
 
+/// The union of a scan's reaches: the box around their positions and their largest traces. A
+/// landmark it [`excludes`](Self::excludes) is near none of them, so the scan's candidates skip
+/// its per-observation tests.
+#[derive(Debug, Clone, Copy)]
+struct Hull {
+    min: Vector2<f64>,
+    max: Vector2<f64>,
+    obs_tr: f64,
+    pose_tr: f64,
+}
+
+impl Hull {
+    fn new(reach: &[Reach]) -> Self {
+        let inf = f64::INFINITY;
+        let start = Self {
+            min: Vector2::new(inf, inf),
+            max: Vector2::new(-inf, -inf),
+            obs_tr: -inf,
+            pose_tr: -inf,
+        };
+        // `f64::min` and `max` skip a NaN, whose reach is near nothing.
+        reach.iter().fold(start, |h, q| Self {
+            min: Vector2::new(h.min.x.min(q.at.x), h.min.y.min(q.at.y)),
+            max: Vector2::new(h.max.x.max(q.at.x), h.max.y.max(q.at.y)),
+            obs_tr: h.obs_tr.max(q.obs_tr),
+            pose_tr: h.pose_tr.max(q.pose_tr),
+        })
+    }
+
+    /// Whether [`Reach::near`] is false for every reach of the hull. Each rounded operation is
+    /// monotonic, so the distance to the box is at most each position's distance and the reach
+    /// with the largest traces at least each one's: the same outcome as the tests one by one.
+    #[inline]
+    fn excludes(&self, m: &Vector2<f64>, var: f64, gate: f64) -> bool {
+        let dx = (self.min.x - m.x).max(m.x - self.max.x).max(0.0);
+        let dy = (self.min.y - m.y).max(m.y - self.max.y).max(0.0);
+        dx * dx + dy * dy > 2.0 * (var + self.obs_tr + self.pose_tr) * gate
+    }
+}
+
 /// Calls `f` for every landmark of the map within the gate of `z` (covariance `r`): a spatial
 /// query with a conservative Euclidean bound ([`Reach`]), then the exact Mahalanobis gate.
 pub(crate) fn visit_gated(
@@ -291,10 +331,14 @@ impl ScanBuffers {
         candidates.iter_mut().for_each(Vec::clear);
         let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
         let gate = cx.gate;
+        let hull = Hull::new(reach);
         cx.map.visit_boxes(
             |min, max, max_var| reach.iter().all(|q| q.beyond(min, max, max_var, gate)),
             |id, lm| {
                 let var = lm.cov.trace();
+                if hull.excludes(&lm.mean, var, gate) {
+                    return;
+                }
                 for (i, q) in reach.iter().enumerate() {
                     if !q.near(&lm.mean, var, gate) {
                         continue;

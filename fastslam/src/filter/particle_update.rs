@@ -204,74 +204,137 @@ impl<M: MotionModel> FastSlam<M> {
         rng: &mut R,
         work: &mut Work,
     ) {
-        let mut mean = p.pose;
-        let mut cov = p.pose_cov;
         let Work {
             seen,
-            matched,
             ids,
-            new,
             scan,
+            proposal,
             ..
         } = work;
-        matched.clear();
-        new.clear();
-        let mut proposal = |mean: &mut Pose, cov: &mut Matrix3<f64>, c: &Scored, i: usize| {
-            (*mean, *cov) = association::condition(mean, cov, c);
-            matched.push((c.id, i));
-        };
-        if let Some(log_weight) = self.scan_plan(&p.map, &mean, &cov, obs, rng, scan) {
+        proposal.start(p);
+        if let Some(log_weight) = self.scan_plan(&p.map, &p.pose, &p.pose_cov, obs, rng, scan) {
             p.log_weight += log_weight;
             for (i, (o, &d)) in obs.iter().zip(&scan.decisions).enumerate() {
                 match d {
                     Decision::Existing(id) => {
                         let r = o.covariance_or(&self.sensor.r);
+                        let (mean, cov) = (&proposal.mean, &proposal.cov);
                         let c = p.map.get(id).and_then(|lm| {
-                            association::score(&self.sensor, &mean, &cov, &r, &o.z, id, lm)
+                            association::score(&self.sensor, mean, cov, &r, &o.z, id, lm)
                         });
                         if let Some(c) = c {
-                            proposal(&mut mean, &mut cov, &c, i);
+                            proposal.condition(&c, i);
                         }
                     }
-                    Decision::New => new.push(i),
+                    Decision::New => proposal.new.push(i),
                 }
             }
         } else {
             for (i, o) in obs.iter().enumerate() {
-                match self.associate(&p.map, &mean, &cov, o) {
-                    Match::Existing(c) => {
-                        p.log_weight += c.log_lik;
-                        proposal(&mut mean, &mut cov, &c, i);
-                    }
-                    Match::New => {
-                        p.log_weight += self.log_p0();
-                        new.push(i);
-                    }
-                    Match::Skip => {}
-                }
+                self.propose_one(p, proposal, o, i);
             }
         }
+        self.finish_fs2(p, obs, proposal, rng, seen, ids);
+    }
+
+    /// FastSLAM 2.0 with one observation at a time (known or greedy association): conditions
+    /// `proposal` on observation `i` of particle `p`, or marks it new, and adds its likelihood.
+    #[inline(always)]
+    fn propose_one(&self, p: &mut Particle, proposal: &mut Proposal, o: &Observation, i: usize) {
+        match self.associate(&p.map, &proposal.mean, &proposal.cov, o) {
+            Match::Existing(c) => {
+                p.log_weight += c.log_lik;
+                proposal.condition(&c, i);
+            }
+            Match::New => {
+                p.log_weight += self.log_p0();
+                proposal.new.push(i);
+            }
+            Match::Skip => {}
+        }
+    }
+
+    /// FastSLAM 2.0 with known association, the proposals of a group of particles (one
+    /// [`Proposal`] each): observation by observation, each particle in turn, so that the
+    /// particles' chains of dependent operations (each pairing conditions the next one's pose)
+    /// interleave. The same operations per particle as [`update_fs2`](Self::update_fs2).
+    pub(super) fn propose_known_group(
+        &self,
+        group: &mut [Particle],
+        obs: &[Observation],
+        proposals: &mut [Proposal],
+    ) {
+        for (p, proposal) in group.iter().zip(proposals.iter_mut()) {
+            proposal.start(p);
+        }
+        for (i, o) in obs.iter().enumerate() {
+            for (p, proposal) in group.iter_mut().zip(proposals.iter_mut()) {
+                self.propose_one(p, proposal, o, i);
+            }
+        }
+    }
+
+    /// FastSLAM 2.0 after the proposal: samples the pose from it, updates the paired landmarks
+    /// at the sampled pose and adds the new ones. An empty scan samples nothing: the proposal is
+    /// the prior, so its sampling waits, and the next scan associates with the accumulated
+    /// uncertainty.
+    pub(super) fn finish_fs2<R: Rng + ?Sized>(
+        &self,
+        p: &mut Particle,
+        obs: &[Observation],
+        proposal: &mut Proposal,
+        rng: &mut R,
+        seen: &mut Vec<usize>,
+        ids: &mut Vec<usize>,
+    ) {
         if obs.is_empty() {
-            // Nothing to condition on or to initialise: the proposal is the prior, so its
-            // sampling waits, and the next scan associates with the accumulated uncertainty.
             return;
         }
-        p.pose = sample_gaussian3(&mean, &cov, rng);
+        proposal.matched.sort_by_key(|&(id, _)| id);
+        let matched = &proposal.matched;
+        p.pose = sample_gaussian3(&proposal.mean, &proposal.cov, rng);
         p.pose_cov = Matrix3::zeros();
         // The landmarks' updates, in one walk of the map (by id: updates of different landmarks
         // commute, and a stable sort keeps one landmark's in the scan's order).
-        matched.sort_by_key(|&(id, _)| id);
         ids.clear();
         ids.extend(matched.iter().map(|&(id, _)| id));
         let (sensor, pose) = (&self.sensor, p.pose);
         p.map
             .update_sorted(ids, |k, lm| ekf_from(sensor, lm, &pose, &obs[matched[k].1]));
         seen.extend_from_slice(ids);
-        for &i in new.iter() {
+        for &i in proposal.new.iter() {
             if let Some(id) = self.insert_new(&mut p.map, &p.pose, &obs[i]) {
                 seen.push(id);
             }
         }
+    }
+}
+
+/// One particle's FastSLAM 2.0 proposal during a scan: the pose mean and covariance conditioned
+/// on the pairings so far, the pairings (landmark, observation's index) and the observations of
+/// new landmarks.
+#[derive(Debug, Default)]
+pub(super) struct Proposal {
+    mean: Pose,
+    cov: Matrix3<f64>,
+    matched: Vec<(usize, usize)>,
+    new: Vec<usize>,
+}
+
+impl Proposal {
+    /// The prior: the particle's pose and pending covariance, nothing paired.
+    fn start(&mut self, p: &Particle) {
+        self.mean = p.pose;
+        self.cov = p.pose_cov;
+        self.matched.clear();
+        self.new.clear();
+    }
+
+    /// The Kalman step by pairing `c` of observation `i`.
+    #[inline(always)]
+    fn condition(&mut self, c: &Scored, i: usize) {
+        (self.mean, self.cov) = association::condition(&self.mean, &self.cov, c);
+        self.matched.push((c.id, i));
     }
 }
 
