@@ -23,6 +23,11 @@
 //! landmarks); the worst case (landmarks created in spatially random order) is still O(K).
 //! Negative evidence uses the same query with the perceptual range.
 //!
+//! Every random draw comes from the `rand::Rng` the caller passes, so a seed replays a run. Any
+//! generator works; a fast one made for simulation pays on long runs: `khepera`'s data-set
+//! experiments pass rand's `Xoshiro256PlusPlus`, whose draws cost about half of `StdRng`'s
+//! (ChaCha12), the two normal draws of each prediction being a large part of a FastSLAM 1.0 step.
+//!
 //! ```
 //! use khepera_fastslam::{
 //!     Config, DiffDrive, FastSlam, Observation, Pose, RangeBearing, ResampleMode, WheelTravel,
