@@ -94,6 +94,31 @@ pub struct Prediction {
     pub h_s: Matrix2x3<f64>,
 }
 
+/// A [`Prediction`] before its bearing: the range and both Jacobians.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Ranged {
+    dx: f64,
+    dy: f64,
+    /// The predicted range.
+    pub range: f64,
+    /// `∂g/∂m`.
+    pub h_m: Matrix2<f64>,
+    /// `∂g/∂s`.
+    pub h_s: Matrix2x3<f64>,
+}
+
+impl Ranged {
+    /// The whole prediction, with the bearing from `pose` (the pose predicted from).
+    #[inline]
+    pub fn with_bearing(self, pose: &Pose) -> Prediction {
+        Prediction {
+            z: Vector2::new(self.range, wrap_angle(self.dy.atan2(self.dx) - pose.theta)),
+            h_m: self.h_m,
+            h_s: self.h_s,
+        }
+    }
+}
+
 impl RangeBearing {
     /// A sensor with measurement covariance `r` that sees everywhere (no field of view).
     pub fn new(r: Matrix2<f64>) -> Self {
@@ -133,6 +158,13 @@ impl RangeBearing {
     /// `g(m, s)` and its Jacobians; `None` when the landmark sits on the sensor (range 0).
     #[inline]
     pub fn predict(&self, pose: &Pose, landmark: &Vector2<f64>) -> Option<Prediction> {
+        self.predict_range(pose, landmark)
+            .map(|p| p.with_bearing(pose))
+    }
+
+    /// [`predict`](Self::predict) but for the bearing (whose `atan2` is its costly part).
+    #[inline]
+    pub(crate) fn predict_range(&self, pose: &Pose, landmark: &Vector2<f64>) -> Option<Ranged> {
         let dx = landmark.x - pose.x;
         let dy = landmark.y - pose.y;
         let q = dx * dx + dy * dy;
@@ -140,10 +172,15 @@ impl RangeBearing {
             return None;
         }
         let d = q.sqrt();
-        let z = Vector2::new(d, wrap_angle(dy.atan2(dx) - pose.theta));
         let h_m = Matrix2::new(dx / d, dy / d, -dy / q, dx / q);
         let h_s = Matrix2x3::new(-dx / d, -dy / d, 0.0, dy / q, -dx / q, -1.0);
-        Some(Prediction { z, h_m, h_s })
+        Some(Ranged {
+            dx,
+            dy,
+            range: d,
+            h_m,
+            h_s,
+        })
     }
 
     /// The innovation `z − ẑ` with the bearing wrapped to `(-π, π]`.

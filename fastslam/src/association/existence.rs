@@ -85,8 +85,14 @@ pub(crate) fn apply_misses(
         let most_ahead = cos_t * (corner_x - pos.x) + sin_t * (corner_y - pos.y);
         dx * dx + dy * dy > reach2 || least_ahead.is_some_and(|l| most_ahead < l)
     };
+    // Beyond this squared distance the range (its square root) is beyond the maximum: the factor
+    // is far above the rounding of either.
+    let far2 = reach2 * (1.0 + 1e-12);
     map.visit_boxes(out_of_view, |id, lm| {
         let d = lm.mean - pos;
+        if d.norm_squared() > far2 {
+            return;
+        }
         let range = d.norm();
         if !(fov.min_range..=fov.max_range).contains(&range) || seen.contains(&id) {
             return;

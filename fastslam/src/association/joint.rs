@@ -17,7 +17,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
 use super::super::pose::Pose;
-use super::{condition, score, Candidate, Context, Decision, Scored};
+use super::{condition, score_within, Candidate, Context, Decision, Scored, Scoring};
 
 /// The joint search's reusable stacks.
 #[derive(Debug, Default)]
@@ -153,7 +153,12 @@ impl Search<'_, '_> {
             let c = if at_prior {
                 cand.prior
             } else {
-                match score(self.cx.sensor, &mean, &cov, r, z, cand.prior.id, &cand.lm) {
+                let at = Scoring {
+                    sensor: self.cx.sensor,
+                    mean: &mean,
+                    pose_cov: &cov,
+                };
+                match score_within(&at, r, z, cand.prior.id, &cand.lm, self.cx.gate) {
                     Some(c) => c,
                     None => continue,
                 }

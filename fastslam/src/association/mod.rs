@@ -87,33 +87,68 @@ pub(crate) fn score(
     id: usize,
     lm: &Landmark,
 ) -> Option<Scored> {
-    score_parts(sensor, mean, pose_cov, r, z, id, lm).map(|(c, _)| c)
+    let at = Scoring {
+        sensor,
+        mean,
+        pose_cov,
+    };
+    score_parts(&at, r, z, id, lm, f64::INFINITY).map(|(c, _)| c)
 }
 
-/// [`score`], and the determinant of the innovation covariance without the pose's term.
+/// [`score`] for a caller that keeps only pairings with `d2 <= gate`: also `None` for some
+/// beyond it (decided by the range alone, [`beyond_by_range`]), never for one within it.
 #[inline(always)]
-fn score_parts(
-    sensor: &RangeBearing,
-    mean: &Pose,
-    pose_cov: &Matrix3<f64>,
+pub(crate) fn score_within(
+    at: &Scoring<'_>,
     r: &Matrix2<f64>,
     z: &Vector2<f64>,
     id: usize,
     lm: &Landmark,
+    gate: f64,
+) -> Option<Scored> {
+    score_parts(at, r, z, id, lm, gate).map(|(c, _)| c)
+}
+
+/// What a pairing is scored from: the sensor, the pose mean and the pose covariance.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Scoring<'a> {
+    /// The sensor.
+    pub sensor: &'a RangeBearing,
+    /// The pose mean.
+    pub mean: &'a Pose,
+    /// The pose covariance.
+    pub pose_cov: &'a Matrix3<f64>,
+}
+
+/// [`score`] and the determinant of the innovation covariance without the pose's term; `None`
+/// also for some pairings beyond `gate` ([`beyond_by_range`]; `∞`: none).
+#[inline(always)]
+fn score_parts(
+    at: &Scoring<'_>,
+    r: &Matrix2<f64>,
+    z: &Vector2<f64>,
+    id: usize,
+    lm: &Landmark,
+    gate: f64,
 ) -> Option<(Scored, f64)> {
-    let pred = sensor.predict(mean, &lm.mean)?;
-    let v = RangeBearing::innovation(z, &pred.z);
-    let (hm_cov, s_map) = sandwich2(&pred.h_m, &lm.cov);
+    let (mean, pose_cov) = (at.mean, at.pose_cov);
+    let ranged = at.sensor.predict_range(mean, &lm.mean)?;
+    let (hm_cov, s_map) = sandwich2(&ranged.h_m, &lm.cov);
     let mut s = s_map + r;
     let det_map = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(0, 1)];
     // FastSLAM 1.0 (and a freshly sampled 2.0 pose) has no pose covariance: skip its product.
     let hs_cov = if pose_cov.iter().all(|&c| c == 0.0) {
         Matrix2x3::zeros()
     } else {
-        let (hs_cov, s_pose) = sandwich23(&pred.h_s, pose_cov);
+        let (hs_cov, s_pose) = sandwich23(&ranged.h_s, pose_cov);
         s += s_pose;
         hs_cov
     };
+    if beyond_by_range(z.x - ranged.range, &s, gate) {
+        return None;
+    }
+    let pred = ranged.with_bearing(mean);
+    let v = RangeBearing::innovation(z, &pred.z);
     let (s_inv, det) = inverse_sym2(&s)?;
     let d2 = quadratic_form2(&v, &s_inv);
     let log_lik = -0.5 * d2 - LN_TAU - 0.5 * det.ln();
@@ -127,6 +162,19 @@ fn score_parts(
         hs_cov,
     };
     Some((c, det_map))
+}
+
+/// Whether the range innovation `v_r` alone puts a pairing of innovation covariance `s` beyond
+/// `gate`, so that its bearing need not be predicted: for a positive definite `S` and any
+/// bearing innovation, `vᵀS⁻¹v ≥ v_r²/S_rr`. Decided only when `v_r²` exceeds `gate·S_rr` by a
+/// factor `1 + 10⁻⁶` and `S` is well conditioned (`trace² ≤ 10⁶·det`, which bounds its condition
+/// number by 10⁶): the rounding of the exact test, `d2` from the closed-form inverse, is then a
+/// relative 10⁻⁹ at most, so the exact test would reject the pairing too.
+#[inline(always)]
+fn beyond_by_range(v_r: f64, s: &Matrix2<f64>, gate: f64) -> bool {
+    let (a, b, d) = (s[(0, 0)], s[(0, 1)], s[(1, 1)]);
+    let det = a * d - b * b;
+    v_r * v_r > gate * a * (1.0 + 1e-6) && a > 0.0 && det > 0.0 && (a + d) * (a + d) <= 1e6 * det
 }
 
 /// `ln 2π`.
@@ -213,6 +261,15 @@ impl Hull {
         let dy = (self.min.y - m.y).max(m.y - self.max.y).max(0.0);
         dx * dx + dy * dy > 2.0 * (var + self.obs_tr + self.pose_tr) * gate
     }
+
+    /// Whether [`Reach::beyond`] holds for every reach of the hull (the box's distance to the
+    /// hull's box is at most its distance to each position).
+    #[inline]
+    fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, gate: f64) -> bool {
+        let dx = (min.x - self.max.x).max(self.min.x - max.x).max(0.0);
+        let dy = (min.y - self.max.y).max(self.min.y - max.y).max(0.0);
+        dx * dx + dy * dy > 2.0 * (max_var + self.obs_tr + self.pose_tr) * gate
+    }
 }
 
 /// Calls `f` for every landmark of the map within the gate of `z` (covariance `r`): a spatial
@@ -225,13 +282,18 @@ pub(crate) fn visit_gated(
 ) {
     let reach = Reach::new(cx, r, z);
     let gate = cx.gate;
+    let at = Scoring {
+        sensor: cx.sensor,
+        mean: &cx.mean,
+        pose_cov: &cx.pose_cov,
+    };
     cx.map.visit_boxes(
         |min, max, max_var| reach.beyond(min, max, max_var, gate),
         |id, lm| {
             if !reach.near(&lm.mean, lm.cov.trace(), gate) {
                 return;
             }
-            if let Some(c) = score(cx.sensor, &cx.mean, &cx.pose_cov, r, z, id, lm) {
+            if let Some(c) = score_within(&at, r, z, id, lm, gate) {
                 if c.d2 <= gate {
                     f(c, lm);
                 }
@@ -332,8 +394,16 @@ impl ScanBuffers {
         let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
         let gate = cx.gate;
         let hull = Hull::new(reach);
+        let at = Scoring {
+            sensor: cx.sensor,
+            mean: &cx.mean,
+            pose_cov: &cx.pose_cov,
+        };
         cx.map.visit_boxes(
-            |min, max, max_var| reach.iter().all(|q| q.beyond(min, max, max_var, gate)),
+            |min, max, max_var| {
+                hull.beyond(min, max, max_var, gate)
+                    || reach.iter().all(|q| q.beyond(min, max, max_var, gate))
+            },
             |id, lm| {
                 let var = lm.cov.trace();
                 if hull.excludes(&lm.mean, var, gate) {
@@ -344,9 +414,7 @@ impl ScanBuffers {
                         continue;
                     }
                     let (z, r) = &observations[i];
-                    let Some((c, det_map)) =
-                        score_parts(cx.sensor, &cx.mean, &cx.pose_cov, r, z, id, lm)
-                    else {
+                    let Some((c, det_map)) = score_parts(&at, r, z, id, lm, gate) else {
                         continue;
                     };
                     if c.d2 <= gate {

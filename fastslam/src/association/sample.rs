@@ -12,7 +12,7 @@ use nalgebra::{Matrix2, Vector2};
 use rand::{Rng, RngExt};
 
 use super::super::geometry::log_sum_exp;
-use super::{condition, score, Candidate, Context, Decision, Scored};
+use super::{condition, score_within, Candidate, Context, Decision, Scored, Scoring};
 
 /// The draws' reusable buffers.
 #[derive(Debug, Default)]
@@ -55,7 +55,12 @@ pub(crate) fn assign<R: Rng + ?Sized>(
                     if at_prior {
                         Some(cand.prior)
                     } else {
-                        score(cx.sensor, &mean, &cov, r, z, cand.prior.id, &cand.lm)
+                        let at = Scoring {
+                            sensor: cx.sensor,
+                            mean: &mean,
+                            pose_cov: &cov,
+                        };
+                        score_within(&at, r, z, cand.prior.id, &cand.lm, cx.gate)
                     }
                 })
                 .filter(|c| c.d2 <= cx.gate && d2_sum + c.d2 <= joint_gate),

@@ -1,6 +1,6 @@
 //! Association, tentative landmarks and pose diversity on small hand-made scans.
 
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use rand::{rngs::StdRng, SeedableRng};
 
 use super::*;
@@ -285,4 +285,104 @@ fn fastslam2_samples_long_predictions() {
 #[test]
 fn ln_tau_is_the_logarithm_of_two_pi() {
     assert_eq!(LN_TAU, std::f64::consts::TAU.ln());
+}
+
+/// A deterministic stream of uniform values in `[0, 1)` (xorshift).
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
+    // Random maps (covariances from tiny to huge, some nearly singular), poses with and without
+    // pose covariance, scans of observations of landmarks and of nothing: the scan's candidates
+    // (hull, box pruning, range pre-gate) are exactly the landmarks each observation's reach
+    // finds near and `score` puts inside the gate, with the same scores.
+    let sensor = RangeBearing::from_std(0.3, 0.03);
+    let gate = 9.21;
+    let mut u = uniform(0x1234_5678_9abc_def1);
+    let (mut found, mut pregated) = (0, 0);
+    for trial in 0..60 {
+        let mut map = LandmarkMap::new();
+        for _ in 0..300 {
+            let var = 10f64.powf(u() * 6.0 - 4.0);
+            let mut lm = landmark(u() * 200.0 - 100.0, u() * 200.0 - 100.0, var);
+            if trial % 3 == 0 {
+                lm.cov[(0, 1)] = var * (1.0 - 1e-9);
+                lm.cov[(1, 0)] = lm.cov[(0, 1)];
+            }
+            map.insert(lm);
+        }
+        let mean = Pose::new(u() * 100.0 - 50.0, u() * 100.0 - 50.0, u() * 6.0 - 3.0);
+        let pose_cov = match trial % 4 {
+            0 => Matrix3::zeros(),
+            1 => Matrix3::from_diagonal(&Vector3::new(0.5, 0.5, 0.01)),
+            2 => Matrix3::new(1.0, 0.999, 0.0, 0.999, 1.0, 0.0, 0.0, 0.0, 1e-8),
+            _ => Matrix3::from_diagonal(&Vector3::new(1e-4, 1e-4, 1e-6)),
+        };
+        let cx = Context {
+            sensor: &sensor,
+            map: &map,
+            mean,
+            pose_cov,
+            gate,
+            log_p0: -10.0,
+        };
+        let mut scan = ScanBuffers::default();
+        let landmarks: Vec<(usize, Landmark)> = map.iter().map(|(id, lm)| (id, *lm)).collect();
+        for k in 0..8 {
+            let z = if k % 2 == 0 {
+                let (_, lm) = landmarks[(u() * landmarks.len() as f64) as usize];
+                let p = sensor.predict(&mean, &lm.mean).unwrap().z;
+                Vector2::new(p.x + (u() - 0.5) * 2.0, p.y + (u() - 0.5) * 0.2)
+            } else {
+                Vector2::new(u() * 40.0, u() * 6.0 - 3.0)
+            };
+            scan.observations.push((z, sensor.r));
+        }
+        scan.collect_candidates(&cx);
+        for (i, (z, r)) in scan.observations.iter().enumerate() {
+            let reach = Reach::new(&cx, r, z);
+            let mut want = Vec::new();
+            for (id, lm) in &landmarks {
+                if !reach.near(&lm.mean, lm.cov.trace(), gate) {
+                    continue;
+                }
+                let Some(c) = score(&sensor, &mean, &pose_cov, r, z, *id, lm) else {
+                    continue;
+                };
+                let at = Scoring {
+                    sensor: &sensor,
+                    mean: &mean,
+                    pose_cov: &pose_cov,
+                };
+                let within = score_within(&at, r, z, *id, lm, gate);
+                if c.d2 <= gate {
+                    want.push(c);
+                    let w = within.expect("a pairing inside the gate is scored");
+                    assert_eq!(w.log_lik.to_bits(), c.log_lik.to_bits());
+                } else if within.is_none() {
+                    pregated += 1;
+                }
+            }
+            let got = &scan.candidates[i];
+            assert_eq!(got.len(), want.len(), "trial {trial} observation {i}");
+            for (g, w) in got.iter().zip(&want) {
+                assert_eq!(g.prior.id, w.id);
+                assert_eq!(g.prior.d2.to_bits(), w.d2.to_bits());
+                assert_eq!(g.prior.log_lik.to_bits(), w.log_lik.to_bits());
+            }
+            found += want.len();
+        }
+    }
+    assert!(
+        found > 100 && pregated > 100,
+        "{found} candidates, {pregated} pre-gated"
+    );
 }
