@@ -89,6 +89,11 @@ pub(crate) fn apply_misses(
     // is far above the rounding of either.
     let far2 = reach2 * (1.0 + 1e-12);
     map.visit_boxes(out_of_view, |id, lm| {
+        let tentative = lm.observed < rules.confirm_after;
+        if !tentative && !rules.negative_evidence {
+            // Missing a confirmed landmark changes nothing without negative evidence.
+            return;
+        }
         let d = lm.mean - pos;
         if d.norm_squared() > far2 {
             return;
@@ -104,14 +109,14 @@ pub(crate) fn apply_misses(
             None => true,
         };
         if inside && rules.occlusion_radius <= 0.0 {
-            missed.push((id, lm.observed < rules.confirm_after));
+            missed.push((id, tentative));
             return;
         }
         let bearing = wrap_angle(d.y.atan2(d.x) - pose.theta);
         if fov.contains(range, bearing)
             && !occluded(range, bearing, observed, rules.occlusion_radius)
         {
-            missed.push((id, lm.observed < rules.confirm_after));
+            missed.push((id, tentative));
         }
     });
     for &(id, tentative) in missed.iter() {
