@@ -29,6 +29,8 @@ pub struct Particle {
     pub map: LandmarkMap,
     /// FastSLAM 2.0: the pose uncertainty accumulated by predictions since the last sampling.
     pub(crate) pose_cov: Matrix3<f64>,
+    /// The map's tentative landmarks, for the misses.
+    pub(crate) tentative: existence::Tentative,
 }
 
 impl Particle {
@@ -164,6 +166,7 @@ impl<M: MotionModel> FastSlam<M> {
         let particle = Particle {
             pose: initial_pose,
             log_weight: log_w,
+            tentative: existence::Tentative::of(&map, config.confirm_after),
             map,
             pose_cov: Matrix3::zeros(),
         };
@@ -196,6 +199,7 @@ impl<M: MotionModel> FastSlam<M> {
             if !spatial_queries(&config) {
                 p.map.drop_spatial_index();
             }
+            p.tentative = existence::Tentative::of(&p.map, config.confirm_after);
         }
         Ok(f)
     }
@@ -329,6 +333,8 @@ impl<M: MotionModel> FastSlam<M> {
                 }
                 if let Some(fov) = &fov {
                     existence::apply_misses(p, &w.seen, &s.observed, fov, &rules, &mut w.missed);
+                } else if rules.active() {
+                    existence::note_tentative(p, &w.seen, &rules);
                 }
             }
         }

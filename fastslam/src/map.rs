@@ -242,6 +242,33 @@ impl LandmarkMap {
         }
     }
 
+    /// The landmark `id` if [`visit_boxes`](Self::visit_boxes) with `prune` would visit it:
+    /// present, and no box on its path pruned. O(log K).
+    pub(crate) fn get_unpruned(
+        &self,
+        id: usize,
+        prune: impl Fn(&Vector2<f64>, &Vector2<f64>, f64) -> bool,
+    ) -> Option<&Landmark> {
+        if id >= self.capacity() {
+            return None;
+        }
+        let pruned = |node: &Tree| {
+            let b = node.bounds();
+            !self.unindexed && prune(&b.min, &b.max, b.max_var)
+        };
+        let mut node = self.root.as_ref()?;
+        for level in (1..=self.depth).rev() {
+            match node {
+                Tree::Inner(n) if !pruned(node) => node = n.ch[child_index(id, level)].as_ref()?,
+                _ => return None,
+            }
+        }
+        match node {
+            Tree::Leaf(l) if !pruned(node) => l.get(id & (LEAF - 1)),
+            _ => None,
+        }
+    }
+
     /// Adds a landmark under a fresh id and returns the id. O(log K).
     pub fn insert(&mut self, landmark: Landmark) -> usize {
         let id = self.next_id;

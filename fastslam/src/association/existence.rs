@@ -13,6 +13,7 @@ use nalgebra::Vector2;
 use super::super::config::PerceptualRange;
 use super::super::filter::Particle;
 use super::super::geometry::wrap_angle;
+use super::super::map::{Landmark, LandmarkMap};
 
 /// How existence is tracked.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,6 +44,89 @@ pub(crate) fn occluded(range: f64, bearing: f64, observed: &[Vector2<f64>], radi
                 wrap_angle(bearing - z.y).abs() <= half_width
             }
         })
+}
+
+/// The ids of a particle's tentative landmarks while they are at most [`TENTATIVE_IDS`], so
+/// that without negative evidence (where only a tentative landmark's miss changes anything) a
+/// scan's misses test those instead of walking the map. More of them switch the particle to the
+/// walk for good.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Tentative {
+    ids: [u32; TENTATIVE_IDS],
+    len: u8,
+    overflow: bool,
+}
+
+/// The most tentative landmarks a particle lists (ids up to `u32::MAX`: the particles stay
+/// small).
+const TENTATIVE_IDS: usize = 8;
+
+impl Tentative {
+    /// The tentative landmarks of `map` (at most [`TENTATIVE_IDS`] listed).
+    pub fn of(map: &LandmarkMap, confirm_after: u32) -> Self {
+        let mut t = Self {
+            ids: [0; TENTATIVE_IDS],
+            len: 0,
+            overflow: false,
+        };
+        for (id, lm) in map.iter() {
+            if lm.observed < confirm_after {
+                t.push(id);
+            }
+        }
+        t
+    }
+
+    /// Switches to the walk for good, as an overflow does (for tests comparing both).
+    #[cfg(test)]
+    pub fn walk_only(&mut self) {
+        self.overflow = true;
+    }
+
+    fn push(&mut self, id: usize) {
+        match u32::try_from(id) {
+            Ok(id) if usize::from(self.len) < TENTATIVE_IDS => {
+                self.ids[usize::from(self.len)] = id;
+                self.len += 1;
+            }
+            _ => self.overflow = true,
+        }
+    }
+
+    /// The listed ids.
+    fn ids(&mut self) -> &mut [u32] {
+        &mut self.ids[..usize::from(self.len)]
+    }
+
+    /// Keeps the listed landmarks still in `map` and tentative, then adds the tentative ones of
+    /// `seen` (the scan's landmarks, new ones among them).
+    fn refresh(&mut self, map: &LandmarkMap, seen: &[usize], confirm_after: u32) {
+        let tentative = |id: usize| map.get(id).is_some_and(|lm| lm.observed < confirm_after);
+        let mut kept = 0;
+        for k in 0..usize::from(self.len) {
+            let id = self.ids[k];
+            if tentative(id as usize) {
+                self.ids[kept] = id;
+                kept += 1;
+            }
+        }
+        self.len = kept as u8;
+        for &id in seen {
+            if tentative(id) && !self.ids().iter().any(|&t| t as usize == id) {
+                self.push(id);
+            }
+        }
+    }
+}
+
+/// Keeps the particle's list of tentative landmarks up to date after a scan that gave no
+/// misses (no field of view at the moment, e.g. after `set_sensor`).
+pub(crate) fn note_tentative(particle: &mut Particle, seen: &[usize], rules: &Rules) {
+    if !particle.tentative.overflow {
+        particle
+            .tentative
+            .refresh(&particle.map, seen, rules.confirm_after);
+    }
 }
 
 /// Applies one scan's misses to the particle's map seen from its pose: `seen` are the landmarks
@@ -88,7 +172,7 @@ pub(crate) fn apply_misses(
     // Beyond this squared distance the range (its square root) is beyond the maximum: the factor
     // is far above the rounding of either.
     let far2 = reach2 * (1.0 + 1e-12);
-    map.visit_boxes(out_of_view, |id, lm| {
+    let mut test = |id: usize, lm: &Landmark| {
         let tentative = lm.observed < rules.confirm_after;
         if !tentative && !rules.negative_evidence {
             // Missing a confirmed landmark changes nothing without negative evidence.
@@ -118,7 +202,20 @@ pub(crate) fn apply_misses(
         {
             missed.push((id, tentative));
         }
-    });
+    };
+    let listed = !rules.negative_evidence && !particle.tentative.overflow;
+    if listed {
+        // The tentative landmarks the walk would visit, in its (id) order.
+        let ids = particle.tentative.ids();
+        ids.sort_unstable();
+        for &id in ids.iter() {
+            if let Some(lm) = map.get_unpruned(id as usize, out_of_view) {
+                test(id as usize, lm);
+            }
+        }
+    } else {
+        map.visit_boxes(out_of_view, test);
+    }
     for &(id, tentative) in missed.iter() {
         if tentative {
             map.remove(id);
@@ -132,5 +229,10 @@ pub(crate) fn apply_misses(
                 map.remove(id);
             }
         }
+    }
+    if listed {
+        particle
+            .tentative
+            .refresh(&particle.map, seen, rules.confirm_after);
     }
 }

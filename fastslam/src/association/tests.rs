@@ -4,6 +4,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use rand::{rngs::StdRng, SeedableRng};
 
 use super::*;
+use crate::motion::MotionModel;
 use crate::{
     Algorithm, Association, Config, FastSlam, Observation, PerceptualRange, PoseIncrement,
     ResampleMode,
@@ -385,4 +386,78 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
         found > 100 && pregated > 100,
         "{found} candidates, {pregated} pre-gated"
     );
+}
+
+#[test]
+fn listed_tentative_landmarks_miss_as_the_walk_does() {
+    // Two filters on the same draws, one testing its particles' listed tentative landmarks, the
+    // other walking the map: a robot turning and moving among landmarks near and beyond the
+    // field of view, with spurious observations (tentative landmarks that are missed or never
+    // seen again): the same maps, bit for bit, at every step.
+    let run = |walk: bool| {
+        let config = Config {
+            particles: 8,
+            algorithm: Algorithm::FastSlam2,
+            association: Association::MaximumLikelihood,
+            confirm_after: 2,
+            ..Config::default()
+        };
+        let sensor = RangeBearing::from_std(0.1, 0.01).with_field_of_view(PerceptualRange {
+            min_range: 1.0,
+            max_range: 12.0,
+            half_fov: 1.2,
+        });
+        let motion = PoseIncrement {
+            std: Vector3::new(0.02, 0.02, 0.005),
+        };
+        let mut f = FastSlam::new(motion, sensor, config, Pose::ORIGIN).unwrap();
+        if walk {
+            for p in &mut f.particles {
+                p.tentative.walk_only();
+            }
+        }
+        let mut u = uniform(77);
+        let truth: Vec<Vector2<f64>> = (0..40)
+            .map(|_| Vector2::new(u() * 40.0 - 20.0, u() * 40.0 - 20.0))
+            .collect();
+        let mut rng = StdRng::seed_from_u64(5);
+        let mut pose = Pose::ORIGIN;
+        let mut maps = Vec::new();
+        for step in 0..120 {
+            let control = Vector3::new(0.1 * (step as f64 * 0.05).cos(), 0.1, 0.05);
+            pose = f.motion().predict(&pose, &control);
+            let mut scan: Vec<Observation> = truth
+                .iter()
+                .filter_map(|m| {
+                    let z = f.sensor().predict(&pose, m)?.z;
+                    (z.x < 13.0 && z.y.abs() < 1.3 && u() < 0.8).then(|| Observation::new(z.x, z.y))
+                })
+                .collect();
+            if u() < 0.5 {
+                scan.push(Observation::new(1.0 + u() * 11.0, u() * 2.4 - 1.2));
+            }
+            f.step(&control, &scan, &mut rng);
+            let bits: Vec<Vec<(usize, [u64; 2], u32)>> = f
+                .particles()
+                .iter()
+                .map(|p| {
+                    p.map
+                        .iter()
+                        .map(|(id, l)| (id, [l.mean.x.to_bits(), l.mean.y.to_bits()], l.observed))
+                        .collect()
+                })
+                .collect();
+            maps.push(bits);
+        }
+        maps
+    };
+    let (listed, walked) = (run(false), run(true));
+    let removed = listed
+        .windows(2)
+        .filter(|w| w[1][0].len() < w[0][0].len())
+        .count();
+    assert!(removed > 0, "no tentative landmark was missed");
+    for (step, (a, b)) in listed.iter().zip(&walked).enumerate() {
+        assert_eq!(a, b, "step {step}");
+    }
 }
