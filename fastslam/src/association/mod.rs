@@ -376,6 +376,11 @@ pub(crate) struct ScanBuffers {
 }
 
 impl ScanBuffers {
+    /// The candidate of observation `i` for landmark `id`, if any.
+    pub fn candidate(&self, i: usize, id: usize) -> Option<&Candidate> {
+        self.candidates.get(i)?.iter().find(|c| c.prior.id == id)
+    }
+
     /// The gated candidates of each of `self.observations` at the prior pose, in id order, into
     /// `self.candidates`: one walk of the map for the whole scan (a subtree is skipped when it
     /// is beyond the reach of every observation), each landmark met tested against each

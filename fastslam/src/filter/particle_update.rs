@@ -69,10 +69,20 @@ impl<M: MotionModel> FastSlam<M> {
         let zero = Matrix3::zeros();
         if let Some(log_weight) = self.scan_plan(&p.map, &p.pose, &zero, obs, rng, &mut work.scan) {
             p.log_weight += log_weight;
-            for (o, &d) in obs.iter().zip(&work.scan.decisions) {
+            let scan = &work.scan;
+            for (i, (o, &d)) in obs.iter().zip(&scan.decisions).enumerate() {
                 let id = match d {
                     Decision::Existing(id) => {
-                        self.ekf_update(&mut p.map, id, &p.pose, o);
+                        // Each landmark is paired once, so it is unchanged since the candidates
+                        // were scored at this pose: the EKF update's prediction is the prior's.
+                        match scan.candidate(i, id) {
+                            Some(k) => {
+                                let c = &k.prior;
+                                p.map
+                                    .update(id, |lm| ekf_apply(lm, &c.hm_cov, &c.v, &c.s_inv));
+                            }
+                            None => self.ekf_update(&mut p.map, id, &p.pose, o),
+                        }
                         Some(id)
                     }
                     Decision::New => self.insert_new(&mut p.map, &p.pose, o),
@@ -219,9 +229,16 @@ impl<M: MotionModel> FastSlam<M> {
                     Decision::Existing(id) => {
                         let r = o.covariance_or(&self.sensor.r);
                         let (mean, cov) = (&proposal.mean, &proposal.cov);
-                        let c = p.map.get(id).and_then(|lm| {
+                        let score = |lm: &Landmark| {
                             association::score(&self.sensor, mean, cov, &r, &o.z, id, lm)
-                        });
+                        };
+                        // The candidate's copy of the landmark; before the first pairing the
+                        // pose is the prior, where the candidate was scored.
+                        let c = match scan.candidate(i, id) {
+                            Some(k) if proposal.matched.is_empty() => Some(k.prior),
+                            Some(k) => score(&k.lm),
+                            None => p.map.get(id).and_then(score),
+                        };
                         if let Some(c) = c {
                             proposal.condition(&c, i);
                         }
