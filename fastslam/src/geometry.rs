@@ -28,6 +28,14 @@ pub fn wrap_angle(a: f64) -> f64 {
     r
 }
 
+/// Squared distance from `p` to the axis-aligned box `min`..`max` (0 inside).
+#[inline]
+pub(crate) fn box_dist2(min: &Vector2<f64>, max: &Vector2<f64>, p: &Vector2<f64>) -> f64 {
+    let dx = (min.x - p.x).max(p.x - max.x).max(0.0);
+    let dy = (min.y - p.y).max(p.y - max.y).max(0.0);
+    dx * dx + dy * dy
+}
+
 /// [`wrap_angle`] of each lane, branch-free while every lane is in range already.
 #[inline(always)]
 pub(crate) fn wrap_lanes<const N: usize>(a: [f64; N]) -> [f64; N] {

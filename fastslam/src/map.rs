@@ -15,6 +15,8 @@ use std::sync::Arc;
 
 use nalgebra::{Matrix2, Vector2};
 
+use super::geometry::box_dist2;
+
 /// The largest landmark id a map accepts (keeps the tree at most 12 levels deep).
 pub const MAX_ID: usize = 1 << 48;
 
@@ -67,9 +69,7 @@ impl Bounds {
 
     /// Squared distance from `p` to the box (0 inside).
     fn dist2(&self, p: &Vector2<f64>) -> f64 {
-        let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);
-        let dy = (self.min.y - p.y).max(p.y - self.max.y).max(0.0);
-        dx * dx + dy * dy
+        box_dist2(&self.min, &self.max, p)
     }
 }
 

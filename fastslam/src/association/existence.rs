@@ -12,7 +12,7 @@ use nalgebra::Vector2;
 
 use super::super::config::PerceptualRange;
 use super::super::filter::Particle;
-use super::super::geometry::wrap_angle;
+use super::super::geometry::{box_dist2, wrap_angle};
 use super::super::map::{Landmark, LandmarkMap};
 
 /// How existence is tracked.
@@ -162,12 +162,10 @@ pub(crate) fn apply_misses(
         least - margin * fov.max_range
     });
     let out_of_view = |min: &Vector2<f64>, max: &Vector2<f64>, _: f64| {
-        let dx = (min.x - pos.x).max(pos.x - max.x).max(0.0);
-        let dy = (min.y - pos.y).max(pos.y - max.y).max(0.0);
         let corner_x = if cos_t >= 0.0 { max.x } else { min.x };
         let corner_y = if sin_t >= 0.0 { max.y } else { min.y };
         let most_ahead = cos_t * (corner_x - pos.x) + sin_t * (corner_y - pos.y);
-        dx * dx + dy * dy > reach2 || least_ahead.is_some_and(|l| most_ahead < l)
+        box_dist2(min, max, &pos) > reach2 || least_ahead.is_some_and(|l| most_ahead < l)
     };
     // Beyond this squared distance the range (its square root) is beyond the maximum: the factor
     // is far above the rounding of either.

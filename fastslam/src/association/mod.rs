@@ -19,7 +19,9 @@
 
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2};
 
-use super::geometry::{inverse_sym2, quadratic_form2, sandwich2, sandwich23, wrap_angle};
+use super::geometry::{
+    box_dist2, inverse_sym2, quadratic_form2, sandwich2, sandwich23, wrap_angle,
+};
 use super::map::{Landmark, LandmarkMap};
 use super::measurement::RangeBearing;
 use super::pose::Pose;
@@ -72,6 +74,17 @@ pub(crate) struct Context<'a> {
     pub gate: f64,
     /// `ln p0`.
     pub log_p0: f64,
+}
+
+impl Context<'_> {
+    /// What its pairings are scored from: the sensor at the prior pose.
+    fn scoring(&self) -> Scoring<'_> {
+        Scoring {
+            sensor: self.sensor,
+            mean: &self.mean,
+            pose_cov: &self.pose_cov,
+        }
+    }
 }
 
 /// Scores landmark `lm` as the source of `z` (covariance `r`) seen from `mean` with pose
@@ -216,10 +229,7 @@ impl Reach {
     /// Whether no landmark in the box `min`..`max` with covariance traces up to `max_var` can be
     /// in the gate.
     fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, gate: f64) -> bool {
-        let p = &self.at;
-        let dx = (min.x - p.x).max(p.x - max.x).max(0.0);
-        let dy = (min.y - p.y).max(p.y - max.y).max(0.0);
-        dx * dx + dy * dy > self.reach2(max_var, gate)
+        box_dist2(min, max, &self.at) > self.reach2(max_var, gate)
     }
 }
 
@@ -257,9 +267,7 @@ impl Hull {
     /// with the largest traces at least each one's: the same outcome as the tests one by one.
     #[inline]
     fn excludes(&self, m: &Vector2<f64>, var: f64, gate: f64) -> bool {
-        let dx = (self.min.x - m.x).max(m.x - self.max.x).max(0.0);
-        let dy = (self.min.y - m.y).max(m.y - self.max.y).max(0.0);
-        dx * dx + dy * dy > 2.0 * (var + self.obs_tr + self.pose_tr) * gate
+        box_dist2(&self.min, &self.max, m) > 2.0 * (var + self.obs_tr + self.pose_tr) * gate
     }
 
     /// Whether [`Reach::beyond`] holds for every reach of the hull (the box's distance to the
@@ -282,11 +290,7 @@ pub(crate) fn visit_gated(
 ) {
     let reach = Reach::new(cx, r, z);
     let gate = cx.gate;
-    let at = Scoring {
-        sensor: cx.sensor,
-        mean: &cx.mean,
-        pose_cov: &cx.pose_cov,
-    };
+    let at = cx.scoring();
     cx.map.visit_boxes(
         |min, max, max_var| reach.beyond(min, max, max_var, gate),
         |id, lm| {
@@ -399,11 +403,7 @@ impl ScanBuffers {
         let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
         let gate = cx.gate;
         let hull = Hull::new(reach);
-        let at = Scoring {
-            sensor: cx.sensor,
-            mean: &cx.mean,
-            pose_cov: &cx.pose_cov,
-        };
+        let at = cx.scoring();
         cx.map.visit_boxes(
             |min, max, max_var| {
                 hull.beyond(min, max, max_var, gate)
