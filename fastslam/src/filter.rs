@@ -7,7 +7,7 @@ use super::adjust::check_sensor;
 use super::association::{self, existence, joint, sample, Context, ScanBuffers, Scored};
 use super::config::{Algorithm, Association, Config};
 use super::geometry::{sample_gaussian3, wrap_angle};
-use super::map::LandmarkMap;
+use super::map::{LandmarkMap, ParticleMap, Sharing};
 use super::measurement::{Observation, RangeBearing};
 use super::motion::MotionModel;
 use super::pose::Pose;
@@ -25,8 +25,8 @@ pub struct Particle {
     pub pose: Pose,
     /// Normalised log-weight (after each update `Σ exp(log_weight) = 1`).
     pub log_weight: f64,
-    /// This particle's landmarks.
-    pub map: LandmarkMap,
+    /// This particle's landmarks (a clone of the particle copies them).
+    pub map: ParticleMap,
     /// FastSLAM 2.0: the pose uncertainty accumulated by predictions since the last sampling.
     pub(crate) pose_cov: Matrix3<f64>,
     /// The map's tentative landmarks, for the misses.
@@ -34,6 +34,15 @@ pub struct Particle {
 }
 
 impl Particle {
+    /// A copy whose map shares every node with this one (O(1)): resampling's copy. Only the
+    /// filter calls it, on its own particles (see [`ParticleMap`]'s `Send`).
+    pub(crate) fn share(&self) -> Self {
+        Self {
+            map: self.map.share(),
+            ..*self
+        }
+    }
+
     /// FastSLAM 2.0: the pose covariance accumulated by the predictions since the particle's
     /// pose was last sampled (zero right after an update, and always with FastSLAM 1.0, whose
     /// predictions sample the pose).
@@ -159,7 +168,7 @@ impl<M: MotionModel> FastSlam<M> {
             )));
         }
         let log_w = -(config.particles as f64).ln();
-        let mut map = LandmarkMap::new();
+        let mut map = ParticleMap::default();
         if !spatial_queries(&config) {
             map.drop_spatial_index();
         }
@@ -183,19 +192,20 @@ impl<M: MotionModel> FastSlam<M> {
         })
     }
 
-    /// A filter whose particles all start at `initial_pose` sharing one prior `map` (O(1) per
-    /// particle: the map is persistent). Landmark ids of the prior are kept, so known-association
+    /// A filter whose particles all start at `initial_pose` sharing one prior `map` (copied
+    /// once into a [`ParticleMap`], then O(1) per particle: the map is persistent). Landmark ids of the prior are kept, so known-association
     /// observations can refer to them.
-    pub fn with_map(
+    pub fn with_map<S: Sharing>(
         motion: M,
         sensor: RangeBearing,
         config: Config,
         initial_pose: Pose,
-        map: LandmarkMap,
+        map: LandmarkMap<S>,
     ) -> Result<Self, FastSlamError> {
         let mut f = Self::new(motion, sensor, config, initial_pose)?;
+        let map: ParticleMap = map.deep_copy();
         for p in &mut f.particles {
-            p.map = map.clone();
+            p.map = map.share();
             if !spatial_queries(&config) {
                 p.map.drop_spatial_index();
             }
@@ -363,7 +373,7 @@ impl<M: MotionModel> FastSlam<M> {
             s.particles.clear();
             s.particles.extend(s.index.iter().map(|&i| Particle {
                 log_weight: log_w,
-                ..self.particles[i].clone()
+                ..self.particles[i].share()
             }));
             std::mem::swap(&mut self.particles, &mut s.particles);
             // Drop the old set now, so that maps no survivor shares are unique again.
@@ -425,7 +435,7 @@ impl<M: MotionModel> FastSlam<M> {
     #[inline(always)]
     fn associate(
         &self,
-        map: &LandmarkMap,
+        map: &ParticleMap,
         mean: &Pose,
         pose_cov: &Matrix3<f64>,
         o: &Observation,
@@ -445,7 +455,7 @@ impl<M: MotionModel> FastSlam<M> {
 
     fn context<'a>(
         &'a self,
-        map: &'a LandmarkMap,
+        map: &'a ParticleMap,
         mean: &Pose,
         pose_cov: &Matrix3<f64>,
     ) -> Context<'a> {
@@ -464,7 +474,7 @@ impl<M: MotionModel> FastSlam<M> {
     /// per-observation ones (known, greedy), which the updates run observation by observation.
     fn scan_plan<R: Rng + ?Sized>(
         &self,
-        map: &LandmarkMap,
+        map: &ParticleMap,
         mean: &Pose,
         pose_cov: &Matrix3<f64>,
         obs: &[Observation],

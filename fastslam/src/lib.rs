@@ -11,8 +11,9 @@
 //! * existence counters with negative evidence inside a [`PerceptualRange`];
 //! * importance weights in the log domain, normalised by log-sum-exp;
 //! * systematic resampling always, never, or below an effective sample size ([`ResampleMode`]);
-//! * maps are persistent trees ([`LandmarkMap`]): resampling copies a particle in O(1) and an
-//!   update copies O(log K) nodes per touched landmark.
+//! * maps are persistent trees ([`LandmarkMap`]; a particle's is a [`ParticleMap`], whose nodes
+//!   the filter's particles share without atomic counts): resampling copies a particle in O(1)
+//!   and an update copies O(log K) nodes per touched landmark.
 //!
 //! Cost per observation and particle: O(log K) with known association. Maximum-likelihood
 //! association asks the particle's map for the landmarks near the observation: every tree node
@@ -76,7 +77,7 @@ pub use filter::{Cloud, FastSlam, Particle, StepInfo};
 pub use geometry::{
     circular_mean, gaussian_log_pdf2, log_sum_exp, pose_error, randn, sample_gaussian3, wrap_angle,
 };
-pub use map::{Iter, Landmark, LandmarkMap, MAX_ID};
+pub use map::{Atomic, Iter, Landmark, LandmarkMap, Local, ParticleMap, Sharing, MAX_ID};
 pub use measurement::{Observation, Prediction, RangeBearing};
 pub use motion::{DiffDrive, MotionModel, PoseIncrement, WheelTravel};
 pub use pose::Pose;

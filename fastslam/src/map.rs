@@ -1,21 +1,25 @@
 //! The landmark map of one particle: a persistent (copy-on-write) tree over landmark ids, after
-//! Montemerlo et al. (2002), with `Arc`-shared nodes: inner nodes of [`FANOUT`] children, leaves
-//! that each hold a block of [`LEAF`] consecutive ids.
+//! Montemerlo et al. (2002), with reference-counted nodes: inner nodes of [`FANOUT`] children,
+//! leaves that each hold a block of [`LEAF`] consecutive ids.
 //!
-//! Cloning a map is O(1) (one `Arc` increment), so resampling shares maps between the copies of
+//! Sharing a map is O(1) (one reference count), so resampling shares maps between the copies of
 //! a particle. Reading a landmark is O(log K); changing one copies only the nodes on the path
-//! from the root to its leaf (`Arc::make_mut`), everything else stays shared with the other
-//! particles. Ids are never reused, so the tree's depth is `⌈log₁₆(ids ever issued / LEAF)⌉`:
+//! from the root to its leaf (`make_mut`), everything else stays shared with the other
+//! particles. The counts are atomic (`Arc`, [`Atomic`]) in a [`LandmarkMap`] and plain (`Rc`,
+//! [`Local`]) in the [`ParticleMap`]s of a filter's particles, whose sharing the filter keeps
+//! to itself. Ids are never reused, so the tree's depth is `⌈log₁₆(ids ever issued / LEAF)⌉`:
 //! 1 up to 256 ids, 3 up to 65,536. A map of up to [`LEAF`] ids is one flat array. Wide nodes
 //! keep the path short (three inner nodes at K = 10,000 instead of ten binary ones): fewer
 //! nodes to walk, allocate and free per changed landmark, for more child pointers copied and
 //! reference-counted per node.
 
-use std::sync::Arc;
-
 use nalgebra::{Matrix2, Vector2};
 
 use super::geometry::box_dist2;
+
+mod sharing;
+
+pub use sharing::{Atomic, Local, Sharing};
 
 /// The largest landmark id a map accepts (keeps the tree at most 12 levels deep).
 pub const MAX_ID: usize = 1 << 48;
@@ -118,13 +122,13 @@ impl Leaf {
 
 /// An inner node: up to [`FANOUT`] subtrees, one per value of the id's bits at its level.
 #[derive(Debug, Clone)]
-struct Inner {
-    ch: [Option<Tree>; FANOUT],
+struct Inner<S: Sharing> {
+    ch: [Option<Tree<S>>; FANOUT],
     bounds: Bounds,
 }
 
-impl Inner {
-    const EMPTY: Inner = Inner {
+impl<S: Sharing> Inner<S> {
+    const EMPTY: Self = Inner {
         ch: [const { None }; FANOUT],
         bounds: Leaf::EMPTY.bounds,
     };
@@ -132,12 +136,12 @@ impl Inner {
 
 /// A subtree: inner nodes down to the leaf level, leaves there.
 #[derive(Debug, Clone)]
-enum Tree {
-    Inner(Arc<Inner>),
-    Leaf(Arc<Leaf>),
+enum Tree<S: Sharing> {
+    Inner(S::Ptr<Inner<S>>),
+    Leaf(S::Ptr<Leaf>),
 }
 
-impl Tree {
+impl<S: Sharing> Tree<S> {
     fn bounds(&self) -> &Bounds {
         match self {
             Tree::Inner(n) => &n.bounds,
@@ -145,17 +149,17 @@ impl Tree {
         }
     }
 
-    fn ptr_eq(&self, other: &Tree) -> bool {
+    fn ptr_eq(&self, other: &Self) -> bool {
         match (self, other) {
-            (Tree::Inner(a), Tree::Inner(b)) => Arc::ptr_eq(a, b),
-            (Tree::Leaf(a), Tree::Leaf(b)) => Arc::ptr_eq(a, b),
+            (Tree::Inner(a), Tree::Inner(b)) => S::ptr_eq(a, b),
+            (Tree::Leaf(a), Tree::Leaf(b)) => S::ptr_eq(a, b),
             _ => false,
         }
     }
 }
 
 /// The bounds of existing children; `None` when all are empty.
-fn children_bounds(ch: &[Option<Tree>; FANOUT]) -> Option<Bounds> {
+fn children_bounds<S: Sharing>(ch: &[Option<Tree<S>>; FANOUT]) -> Option<Bounds> {
     let mut it = ch.iter().flatten();
     let first = *it.next()?.bounds();
     Some(it.fold(first, |b, t| b.merge(t.bounds())))
@@ -172,10 +176,11 @@ fn child_index(id: usize, level: u32) -> usize {
     (id >> child_shift(level)) & (FANOUT - 1)
 }
 
-/// A persistent map from landmark id to [`Landmark`].
-#[derive(Debug, Clone, Default)]
-pub struct LandmarkMap {
-    root: Option<Tree>,
+/// A persistent map from landmark id to [`Landmark`], its nodes shared between copies through
+/// `S` ([`Atomic`] by default; the filter's particles hold [`ParticleMap`]s).
+#[derive(Debug)]
+pub struct LandmarkMap<S: Sharing = Atomic> {
+    root: Option<Tree<S>>,
     depth: u32,
     len: usize,
     next_id: usize,
@@ -185,9 +190,34 @@ pub struct LandmarkMap {
 }
 
 impl LandmarkMap {
-    /// An empty map.
+    /// An empty map (an empty [`ParticleMap`] is its `default()`).
     pub fn new() -> Self {
         Self::default()
+    }
+}
+
+impl<S: Sharing> LandmarkMap<S> {
+    /// A copy that shares every node with `self` (O(1)), whatever `S`. For a [`ParticleMap`]
+    /// only the filter may call it: the two must stay on one thread (see its `Send`).
+    pub(crate) fn share(&self) -> Self {
+        self.with_root(self.root.clone())
+    }
+
+    /// A copy of every node into a map of the other sharing (O(K)); it shares nothing with
+    /// `self`.
+    pub fn deep_copy<T: Sharing>(&self) -> LandmarkMap<T> {
+        self.with_root(self.root.as_ref().map(copy_tree))
+    }
+
+    /// This map's fields around the tree `root`.
+    fn with_root<T: Sharing>(&self, root: Option<Tree<T>>) -> LandmarkMap<T> {
+        LandmarkMap {
+            root,
+            depth: self.depth,
+            len: self.len,
+            next_id: self.next_id,
+            unindexed: self.unindexed,
+        }
     }
 
     /// Number of landmarks present.
@@ -252,7 +282,7 @@ impl LandmarkMap {
         if id >= self.capacity() {
             return None;
         }
-        let pruned = |node: &Tree| {
+        let pruned = |node: &Tree<S>| {
             let b = node.bounds();
             !self.unindexed && prune(&b.min, &b.max, b.max_var)
         };
@@ -301,7 +331,7 @@ impl LandmarkMap {
                 let mut inner = Inner::EMPTY;
                 inner.bounds = bounds;
                 inner.ch[0] = Some(old);
-                self.root = Some(Tree::Inner(Arc::new(inner)));
+                self.root = Some(Tree::Inner(S::new(inner)));
             }
             self.depth += 1;
         }
@@ -396,7 +426,7 @@ impl LandmarkMap {
     }
 
     /// All `(id, landmark)` pairs in id order.
-    pub fn iter(&self) -> Iter<'_> {
+    pub fn iter(&self) -> Iter<'_, S> {
         let mut stack = Vec::new();
         if let Some(r) = &self.root {
             stack.push((r, self.depth, 0usize));
@@ -406,12 +436,12 @@ impl LandmarkMap {
 
     /// Number of tree nodes (inner and leaves) reachable from the root.
     pub fn node_count(&self) -> usize {
-        self.root.as_ref().map_or(0, count_nodes)
+        self.root.as_ref().map_or(0, count_nodes::<S>)
     }
 
     /// Number of nodes that `self` and `other` share physically (same allocation at the same
     /// position): a measure of structural sharing.
-    pub fn shared_nodes(&self, other: &LandmarkMap) -> usize {
+    pub fn shared_nodes(&self, other: &Self) -> usize {
         if self.depth != other.depth {
             return 0;
         }
@@ -419,8 +449,65 @@ impl LandmarkMap {
     }
 }
 
-fn visit_rec(
-    node: &Tree,
+/// The maps of a filter's particles: nodes shared without atomic operations. A clone is a
+/// deep copy (see [`Local`]).
+pub type ParticleMap = LandmarkMap<Local>;
+
+impl<S: Sharing> Default for LandmarkMap<S> {
+    fn default() -> Self {
+        Self {
+            root: None,
+            depth: 0,
+            len: 0,
+            next_id: 0,
+            unindexed: false,
+        }
+    }
+}
+
+impl<S: Sharing> Clone for LandmarkMap<S> {
+    /// O(1) sharing every node for [`Atomic`]; an O(K) copy of every node for [`Local`].
+    fn clone(&self) -> Self {
+        if S::CLONE_SHARES {
+            self.share()
+        } else {
+            self.deep_copy()
+        }
+    }
+}
+
+// SAFETY: a `ParticleMap`'s `Rc` counts are touched only by `share`, by `make_mut` through
+// `&mut self` and by drops. `Clone` copies every node and reads never touch a count, so any
+// number of threads may read one map (`Sync`). Maps that share nodes come only from `share`,
+// which the crate calls on the particles of one `FastSlam` (and its scratch), from methods
+// taking `&mut FastSlam`; the filter is not `Clone` and hands out no owned particle or map, so
+// every map sharing a node is inside the same filter and moves with it (`Send`).
+unsafe impl Send for LandmarkMap<Local> {}
+// SAFETY: see `Send` above.
+unsafe impl Sync for LandmarkMap<Local> {}
+// SAFETY: the impls above replace the automatic ones for every `S`; for `Atomic` these are the
+// automatic impls again, their bounds checked by the compiler (`Arc`-shared plain data).
+unsafe impl Send for LandmarkMap<Atomic> where Option<Tree<Atomic>>: Send {}
+// SAFETY: see `Send` above.
+unsafe impl Sync for LandmarkMap<Atomic> where Option<Tree<Atomic>>: Sync {}
+
+/// A copy of `tree`'s every node under the sharing `T`.
+fn copy_tree<S: Sharing, T: Sharing>(tree: &Tree<S>) -> Tree<T> {
+    match tree {
+        Tree::Leaf(l) => Tree::Leaf(T::new(Leaf::clone(l))),
+        Tree::Inner(n) => {
+            let mut inner = Inner::EMPTY;
+            inner.bounds = n.bounds;
+            for (to, from) in inner.ch.iter_mut().zip(&n.ch) {
+                *to = from.as_ref().map(copy_tree);
+            }
+            Tree::Inner(T::new(inner))
+        }
+    }
+}
+
+fn visit_rec<S: Sharing>(
+    node: &Tree<S>,
     level: u32,
     prefix: usize,
     prune: &impl Fn(&Vector2<f64>, &Vector2<f64>, f64) -> bool,
@@ -448,8 +535,8 @@ fn visit_rec(
 }
 
 /// Returns (slot was empty and is now filled, slot was filled and is now empty).
-fn put_rec(
-    slot: &mut Option<Tree>,
+fn put_rec<S: Sharing>(
+    slot: &mut Option<Tree<S>>,
     id: usize,
     level: u32,
     value: Option<Landmark>,
@@ -460,9 +547,9 @@ fn put_rec(
     if level == 0 {
         let mut leaf = match slot.take() {
             Some(Tree::Leaf(l)) => l,
-            _ => Arc::new(Leaf::EMPTY),
+            _ => S::new(Leaf::EMPTY),
         };
-        let l = Arc::make_mut(&mut leaf);
+        let l = S::make_mut(&mut leaf);
         let i = id & (LEAF - 1);
         let was = l.present >> i & 1 == 1;
         let now = value.is_some();
@@ -480,9 +567,9 @@ fn put_rec(
     }
     let mut node = match slot.take() {
         Some(Tree::Inner(n)) => n,
-        _ => Arc::new(Inner::EMPTY),
+        _ => S::new(Inner::EMPTY),
     };
-    let n = Arc::make_mut(&mut node);
+    let n = S::make_mut(&mut node);
     let res = put_rec(&mut n.ch[child_index(id, level)], id, level - 1, value);
     if let Some(b) = children_bounds(&n.ch) {
         n.bounds = b;
@@ -493,8 +580,8 @@ fn put_rec(
 
 /// Applies `f` to landmark `id` below `node`, recomputing the bounding boxes on the path when
 /// `bounds`.
-fn update_rec(
-    node: &mut Tree,
+fn update_rec<S: Sharing>(
+    node: &mut Tree<S>,
     id: usize,
     level: u32,
     bounds: bool,
@@ -506,7 +593,7 @@ fn update_rec(
             if leaf.present >> i & 1 == 0 {
                 return false;
             }
-            let l = Arc::make_mut(leaf);
+            let l = S::make_mut(leaf);
             f(&mut l.slots[i]);
             if bounds {
                 l.update_bounds();
@@ -514,7 +601,7 @@ fn update_rec(
             true
         }
         Tree::Inner(inner) if level > 0 => {
-            let n = Arc::make_mut(inner);
+            let n = S::make_mut(inner);
             let Some(c) = n.ch[child_index(id, level)].as_mut() else {
                 return false;
             };
@@ -532,8 +619,8 @@ fn update_rec(
 
 /// [`LandmarkMap::update_sorted`] below `node`: `ids` (sorted, all below `node`) start at index
 /// `first` of the caller's list.
-fn update_sorted_rec(
-    node: &mut Tree,
+fn update_sorted_rec<S: Sharing>(
+    node: &mut Tree<S>,
     ids: &[usize],
     first: usize,
     level: u32,
@@ -546,7 +633,7 @@ fn update_sorted_rec(
             if !ids.iter().any(present) {
                 return 0;
             }
-            let l = Arc::make_mut(leaf);
+            let l = S::make_mut(leaf);
             let mut n = 0;
             for (k, id) in ids.iter().enumerate() {
                 let i = id & (LEAF - 1);
@@ -561,7 +648,7 @@ fn update_sorted_rec(
             n
         }
         Tree::Inner(inner) if level > 0 => {
-            let n = Arc::make_mut(inner);
+            let n = S::make_mut(inner);
             let (mut done, mut at) = (0, 0);
             while at < ids.len() {
                 let child = child_index(ids[at], level);
@@ -590,14 +677,14 @@ const EMPTY: Landmark = Landmark {
     observed: 0,
 };
 
-fn count_nodes(n: &Tree) -> usize {
+fn count_nodes<S: Sharing>(n: &Tree<S>) -> usize {
     match n {
         Tree::Leaf(_) => 1,
-        Tree::Inner(n) => 1 + n.ch.iter().flatten().map(count_nodes).sum::<usize>(),
+        Tree::Inner(n) => 1 + n.ch.iter().flatten().map(count_nodes::<S>).sum::<usize>(),
     }
 }
 
-fn shared_rec(a: Option<&Tree>, b: Option<&Tree>) -> usize {
+fn shared_rec<S: Sharing>(a: Option<&Tree<S>>, b: Option<&Tree<S>>) -> usize {
     match (a, b) {
         (Some(a), Some(b)) if a.ptr_eq(b) => count_nodes(a),
         (Some(Tree::Inner(a)), Some(Tree::Inner(b))) => (a.ch.iter().zip(&b.ch))
@@ -609,13 +696,13 @@ fn shared_rec(a: Option<&Tree>, b: Option<&Tree>) -> usize {
 
 /// Iterator over a [`LandmarkMap`] in id order.
 #[derive(Debug)]
-pub struct Iter<'a> {
-    stack: Vec<(&'a Tree, u32, usize)>,
+pub struct Iter<'a, S: Sharing = Atomic> {
+    stack: Vec<(&'a Tree<S>, u32, usize)>,
     /// The leaf being walked: it, its first id and the slots still to visit.
     leaf: Option<(&'a Leaf, usize, u32)>,
 }
 
-impl<'a> Iterator for Iter<'a> {
+impl<'a, S: Sharing> Iterator for Iter<'a, S> {
     type Item = (usize, &'a Landmark);
 
     fn next(&mut self) -> Option<Self::Item> {

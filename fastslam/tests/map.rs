@@ -3,7 +3,10 @@
 
 use std::collections::BTreeMap;
 
-use khepera_fastslam::{Landmark, LandmarkMap};
+use khepera_fastslam::{
+    Association, Atomic, Config, FastSlam, Landmark, LandmarkMap, Local, ParticleMap, Pose,
+    RangeBearing, ResampleMode, Sharing, Unicycle, VelocityControl,
+};
 use nalgebra::{Matrix2, Vector2};
 use rand::{rngs::StdRng, RngExt, SeedableRng};
 
@@ -67,10 +70,21 @@ fn an_update_copies_only_one_path() {
 
 #[test]
 fn agrees_with_a_btreemap_model() {
+    agrees_with_a_btreemap_model_under::<Atomic>();
+}
+
+#[test]
+fn a_particle_map_agrees_with_a_btreemap_model() {
+    agrees_with_a_btreemap_model_under::<Local>();
+}
+
+/// Random inserts, removals, updates and overwrites against a `BTreeMap`, with snapshots
+/// (clones) taken along the way that must keep their contents.
+fn agrees_with_a_btreemap_model_under<S: Sharing>() {
     let mut rng = StdRng::seed_from_u64(11);
-    let mut map = LandmarkMap::new();
+    let mut map = LandmarkMap::<S>::default();
     let mut model: BTreeMap<usize, Landmark> = BTreeMap::new();
-    let mut snapshots: Vec<(LandmarkMap, BTreeMap<usize, Landmark>)> = Vec::new();
+    let mut snapshots: Vec<(LandmarkMap<S>, BTreeMap<usize, Landmark>)> = Vec::new();
     for step in 0..3000 {
         let op = rng.random_range(0..4u32);
         let id = rng.random_range(0..map.next_id().max(1) + 2);
@@ -219,4 +233,61 @@ fn update_sorted_equals_one_update_per_id_and_copies_each_node_once() {
             }
         }
     }
+}
+
+#[test]
+fn a_particle_map_clone_copies_every_node() {
+    let mut a = LandmarkMap::new();
+    for i in 0..1000 {
+        a.insert(lm(i as f64));
+    }
+    let p: ParticleMap = a.deep_copy();
+    let q = p.clone();
+    assert_eq!(p.shared_nodes(&q), 0, "a ParticleMap clone shares no node");
+    assert_eq!(q.node_count(), a.node_count());
+    assert!(p.iter().eq(a.iter()) && q.iter().eq(a.iter()));
+    assert_eq!(
+        (q.len(), q.next_id(), q.depth()),
+        (a.len(), a.next_id(), a.depth())
+    );
+    let back: LandmarkMap = q.deep_copy();
+    assert!(back.iter().eq(a.iter()));
+}
+
+#[test]
+fn resampled_particles_share_their_maps_and_a_particle_clone_does_not() {
+    let mut prior = LandmarkMap::new();
+    for i in 0..100 {
+        prior.insert(lm(i as f64));
+    }
+    let config = Config {
+        particles: 20,
+        association: Association::Known,
+        resample: ResampleMode::Always,
+        ..Config::default()
+    };
+    let sensor = RangeBearing::from_std(0.1, 0.01);
+    let motion = Unicycle::new(0.05, 0.01);
+    let mut slam = FastSlam::with_map(motion, sensor, config, Pose::ORIGIN, prior).unwrap();
+    let mut rng = StdRng::seed_from_u64(7);
+    let u = VelocityControl {
+        v: 0.1,
+        omega: 0.0,
+        dt: 0.1,
+    };
+    slam.step(&u, &[], &mut rng);
+    let ps = slam.particles();
+    let nodes = ps[0].map.node_count();
+    assert!(ps.iter().all(|p| p.map.shared_nodes(&ps[0].map) == nodes));
+    let copy = ps[3].clone();
+    assert_eq!(copy.map.shared_nodes(&ps[3].map), 0);
+    assert!(copy.map.iter().eq(ps[3].map.iter()));
+}
+
+#[test]
+fn maps_and_filters_go_to_other_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<LandmarkMap>();
+    send_sync::<ParticleMap>();
+    send_sync::<FastSlam<Unicycle>>();
 }

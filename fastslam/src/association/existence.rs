@@ -13,7 +13,7 @@ use nalgebra::Vector2;
 use super::super::config::PerceptualRange;
 use super::super::filter::Particle;
 use super::super::geometry::{box_dist2, wrap_angle};
-use super::super::map::{Landmark, LandmarkMap};
+use super::super::map::{Landmark, ParticleMap};
 
 /// How existence is tracked.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,7 +63,7 @@ const TENTATIVE_IDS: usize = 8;
 
 impl Tentative {
     /// The tentative landmarks of `map` (at most [`TENTATIVE_IDS`] listed).
-    pub fn of(map: &LandmarkMap, confirm_after: u32) -> Self {
+    pub fn of(map: &ParticleMap, confirm_after: u32) -> Self {
         let mut t = Self {
             ids: [0; TENTATIVE_IDS],
             len: 0,
@@ -100,7 +100,7 @@ impl Tentative {
 
     /// Keeps the listed landmarks still in `map` and tentative, then adds the tentative ones of
     /// `seen` (the scan's landmarks, new ones among them).
-    fn refresh(&mut self, map: &LandmarkMap, seen: &[usize], confirm_after: u32) {
+    fn refresh(&mut self, map: &ParticleMap, seen: &[usize], confirm_after: u32) {
         let tentative = |id: usize| map.get(id).is_some_and(|lm| lm.observed < confirm_after);
         let mut kept = 0;
         for k in 0..usize::from(self.len) {

@@ -22,7 +22,7 @@ use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2};
 use super::geometry::{
     box_dist2, inverse_sym2, quadratic_form2, sandwich2, sandwich23, wrap_angle,
 };
-use super::map::{Landmark, LandmarkMap};
+use super::map::{Landmark, ParticleMap};
 use super::measurement::RangeBearing;
 use super::pose::Pose;
 
@@ -65,7 +65,7 @@ pub(crate) struct Context<'a> {
     /// The sensor.
     pub sensor: &'a RangeBearing,
     /// The particle's map.
-    pub map: &'a LandmarkMap,
+    pub map: &'a ParticleMap,
     /// The pose mean.
     pub mean: Pose,
     /// The pose covariance (zero for FastSLAM 1.0).

@@ -32,7 +32,7 @@ fn filter(
     particles: usize,
     landmarks: &[Landmark],
 ) -> FastSlam<PoseIncrement> {
-    let mut map = LandmarkMap::new();
+    let mut map = ParticleMap::default();
     for l in landmarks {
         map.insert(*l);
     }
@@ -310,7 +310,7 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
     let mut u = uniform(0x1234_5678_9abc_def1);
     let (mut found, mut pregated) = (0, 0);
     for trial in 0..60 {
-        let mut map = LandmarkMap::new();
+        let mut map = ParticleMap::default();
         for _ in 0..300 {
             let var = 10f64.powf(u() * 6.0 - 4.0);
             let mut lm = landmark(u() * 200.0 - 100.0, u() * 200.0 - 100.0, var);

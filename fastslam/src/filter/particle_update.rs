@@ -8,7 +8,7 @@ use super::{FastSlam, Match, Outcome, Particle, Work};
 use crate::association::{self, Decision, Scored};
 use crate::config::Association;
 use crate::geometry::{inverse_sym2, sample_gaussian3, sandwich2};
-use crate::map::{Landmark, LandmarkMap};
+use crate::map::{Landmark, ParticleMap};
 use crate::measurement::{Observation, RangeBearing};
 use crate::motion::MotionModel;
 use crate::pose::Pose;
@@ -29,7 +29,7 @@ impl<M: MotionModel> FastSlam<M> {
 
     pub(super) fn insert_new(
         &self,
-        map: &mut LandmarkMap,
+        map: &mut ParticleMap,
         pose: &Pose,
         o: &Observation,
     ) -> Option<usize> {
@@ -43,7 +43,7 @@ impl<M: MotionModel> FastSlam<M> {
     /// Standard EKF update of one landmark seen from a known pose.
     pub(super) fn ekf_update(
         &self,
-        map: &mut LandmarkMap,
+        map: &mut ParticleMap,
         id: usize,
         pose: &Pose,
         o: &Observation,
