@@ -203,13 +203,15 @@ impl<M: MotionModel> FastSlam<M> {
         map: LandmarkMap<S>,
     ) -> Result<Self, FastSlamError> {
         let mut f = Self::new(motion, sensor, config, initial_pose)?;
-        let map: ParticleMap = map.deep_copy();
+        let mut map: ParticleMap = map.deep_copy();
+        if !spatial_queries(&config) {
+            map.drop_spatial_index();
+        }
+        // One walk of the prior for all particles (it was one per particle: O(M·K)).
+        let tentative = existence::Tentative::of(&map, config.confirm_after);
         for p in &mut f.particles {
             p.map = map.share();
-            if !spatial_queries(&config) {
-                p.map.drop_spatial_index();
-            }
-            p.tentative = existence::Tentative::of(&p.map, config.confirm_after);
+            p.tentative = tentative;
         }
         Ok(f)
     }
