@@ -7,7 +7,7 @@ use super::adjust::check_sensor;
 use super::association::{self, existence, joint, sample, Context, ScanBuffers, Scored};
 use super::config::{Algorithm, Association, Config};
 use super::geometry::{sample_gaussian3, wrap_angle};
-use super::map::{LandmarkMap, ParticleMap, Sharing};
+use super::map::{LandmarkMap, Local, ParticleMap, Sharing};
 use super::measurement::{Observation, RangeBearing};
 use super::motion::MotionModel;
 use super::pose::Pose;
@@ -168,7 +168,7 @@ impl<M: MotionModel> FastSlam<M> {
             )));
         }
         let log_w = -(config.particles as f64).ln();
-        let mut map = ParticleMap::default();
+        let mut map = ParticleMap::default().pooled();
         if !spatial_queries(&config) {
             map.drop_spatial_index();
         }
@@ -183,7 +183,7 @@ impl<M: MotionModel> FastSlam<M> {
             motion,
             sensor,
             config,
-            particles: vec![particle; config.particles],
+            particles: (0..config.particles).map(|_| particle.share()).collect(),
             clouds: Vec::new(),
             updates: 0,
             resamples: 0,
@@ -203,7 +203,7 @@ impl<M: MotionModel> FastSlam<M> {
         map: LandmarkMap<S>,
     ) -> Result<Self, FastSlamError> {
         let mut f = Self::new(motion, sensor, config, initial_pose)?;
-        let mut map: ParticleMap = map.deep_copy();
+        let mut map = map.deep_copy::<Local>().pooled();
         if !spatial_queries(&config) {
             map.drop_spatial_index();
         }

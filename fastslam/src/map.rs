@@ -17,7 +17,10 @@ use nalgebra::{Matrix2, Vector2};
 
 use super::geometry::box_dist2;
 
+mod pool;
 mod sharing;
+
+use pool::{Nodes, Pool, SharedPool};
 
 pub use sharing::{Atomic, Local, Sharing};
 
@@ -187,6 +190,17 @@ pub struct LandmarkMap<S: Sharing = Atomic> {
     /// Updates leave the subtrees' bounding boxes as they were (a filter that never queries by
     /// position); the spatial queries then visit every landmark.
     unindexed: bool,
+    /// The spare nodes of the filter this map belongs to (`None` outside a filter, and in
+    /// every [`Atomic`] map).
+    pool: Option<SharedPool<S>>,
+}
+
+impl ParticleMap {
+    /// This map with a pool of spare nodes of its own, which its shares use too.
+    pub(crate) fn pooled(mut self) -> Self {
+        self.pool = Some(Pool::shared());
+        self
+    }
 }
 
 impl LandmarkMap {
@@ -200,11 +214,13 @@ impl<S: Sharing> LandmarkMap<S> {
     /// A copy that shares every node with `self` (O(1)), whatever `S`. For a [`ParticleMap`]
     /// only the filter may call it: the two must stay on one thread (see its `Send`).
     pub(crate) fn share(&self) -> Self {
-        self.with_root(self.root.clone())
+        let mut map = self.with_root(self.root.clone());
+        map.pool = self.pool.clone();
+        map
     }
 
     /// A copy of every node into a map of the other sharing (O(K)); it shares nothing with
-    /// `self`.
+    /// `self`, not even a pool.
     pub fn deep_copy<T: Sharing>(&self) -> LandmarkMap<T> {
         self.with_root(self.root.as_ref().map(copy_tree))
     }
@@ -217,6 +233,7 @@ impl<S: Sharing> LandmarkMap<S> {
             len: self.len,
             next_id: self.next_id,
             unindexed: self.unindexed,
+            pool: None,
         }
     }
 
@@ -354,7 +371,7 @@ impl<S: Sharing> LandmarkMap<S> {
         }
         let (depth, bounds) = (self.depth, !self.unindexed);
         match self.root.as_mut() {
-            Some(root) => update_rec(root, id, depth, bounds, f),
+            Some(root) => update_rec(root, id, depth, bounds, f, &mut Nodes::of(&self.pool)),
             None => false,
         }
     }
@@ -372,7 +389,10 @@ impl<S: Sharing> LandmarkMap<S> {
         let ids = &ids[..ids.partition_point(|&id| id < self.capacity())];
         let (depth, bounds) = (self.depth, !self.unindexed);
         match self.root.as_mut() {
-            Some(root) if !ids.is_empty() => update_sorted_rec(root, ids, 0, depth, bounds, &mut f),
+            Some(root) if !ids.is_empty() => {
+                let nodes = &mut Nodes::of(&self.pool);
+                update_sorted_rec(root, ids, 0, depth, bounds, &mut f, nodes)
+            }
             _ => 0,
         }
     }
@@ -421,7 +441,8 @@ impl<S: Sharing> LandmarkMap<S> {
 
     fn put(&mut self, id: usize, value: Option<Landmark>) {
         let depth = self.depth;
-        let (added, removed) = put_rec(&mut self.root, id, depth, value);
+        let nodes = &mut Nodes::of(&self.pool);
+        let (added, removed) = put_rec(&mut self.root, id, depth, value, nodes);
         self.len = self.len + usize::from(added) - usize::from(removed);
     }
 
@@ -461,6 +482,7 @@ impl<S: Sharing> Default for LandmarkMap<S> {
             len: 0,
             next_id: 0,
             unindexed: false,
+            pool: None,
         }
     }
 }
@@ -476,6 +498,17 @@ impl<S: Sharing> Clone for LandmarkMap<S> {
     }
 }
 
+impl<S: Sharing> Drop for LandmarkMap<S> {
+    /// Gives the nodes no other map shares back to the filter's pool, if there is one.
+    fn drop(&mut self) {
+        if let Some(pool) = &self.pool {
+            if let (Some(root), Ok(mut pool)) = (self.root.take(), pool.try_borrow_mut()) {
+                pool.recycle(root);
+            }
+        }
+    }
+}
+
 // SAFETY: a `ParticleMap`'s `Rc` counts are touched only by `share`, by `make_mut` through
 // `&mut self` and by drops. `Clone` copies every node and reads never touch a count, so any
 // number of threads may read one map (`Sync`). Maps that share nodes come only from `share`,
@@ -487,6 +520,7 @@ unsafe impl Send for LandmarkMap<Local> {}
 unsafe impl Sync for LandmarkMap<Local> {}
 // SAFETY: the impls above replace the automatic ones for every `S`; for `Atomic` these are the
 // automatic impls again, their bounds checked by the compiler (`Arc`-shared plain data).
+// Their pool is always `None` (only `ParticleMap::pooled` makes one).
 unsafe impl Send for LandmarkMap<Atomic> where Option<Tree<Atomic>>: Send {}
 // SAFETY: see `Send` above.
 unsafe impl Sync for LandmarkMap<Atomic> where Option<Tree<Atomic>>: Sync {}
@@ -540,6 +574,7 @@ fn put_rec<S: Sharing>(
     id: usize,
     level: u32,
     value: Option<Landmark>,
+    nodes: &mut Nodes<S>,
 ) -> (bool, bool) {
     if value.is_none() && slot.is_none() {
         return (false, false);
@@ -547,9 +582,9 @@ fn put_rec<S: Sharing>(
     if level == 0 {
         let mut leaf = match slot.take() {
             Some(Tree::Leaf(l)) => l,
-            _ => S::new(Leaf::EMPTY),
+            _ => nodes.new_leaf(),
         };
-        let l = S::make_mut(&mut leaf);
+        let l = nodes.leaf_mut(&mut leaf);
         let i = id & (LEAF - 1);
         let was = l.present >> i & 1 == 1;
         let now = value.is_some();
@@ -567,10 +602,16 @@ fn put_rec<S: Sharing>(
     }
     let mut node = match slot.take() {
         Some(Tree::Inner(n)) => n,
-        _ => S::new(Inner::EMPTY),
+        _ => nodes.new_inner(),
     };
-    let n = S::make_mut(&mut node);
-    let res = put_rec(&mut n.ch[child_index(id, level)], id, level - 1, value);
+    let n = nodes.inner_mut(&mut node);
+    let res = put_rec(
+        &mut n.ch[child_index(id, level)],
+        id,
+        level - 1,
+        value,
+        nodes,
+    );
     if let Some(b) = children_bounds(&n.ch) {
         n.bounds = b;
         *slot = Some(Tree::Inner(node));
@@ -586,6 +627,7 @@ fn update_rec<S: Sharing>(
     level: u32,
     bounds: bool,
     f: impl FnOnce(&mut Landmark),
+    nodes: &mut Nodes<S>,
 ) -> bool {
     match node {
         Tree::Leaf(leaf) if level == 0 => {
@@ -593,7 +635,7 @@ fn update_rec<S: Sharing>(
             if leaf.present >> i & 1 == 0 {
                 return false;
             }
-            let l = S::make_mut(leaf);
+            let l = nodes.leaf_mut(leaf);
             f(&mut l.slots[i]);
             if bounds {
                 l.update_bounds();
@@ -601,11 +643,11 @@ fn update_rec<S: Sharing>(
             true
         }
         Tree::Inner(inner) if level > 0 => {
-            let n = S::make_mut(inner);
+            let n = nodes.inner_mut(inner);
             let Some(c) = n.ch[child_index(id, level)].as_mut() else {
                 return false;
             };
-            let done = update_rec(c, id, level - 1, bounds, f);
+            let done = update_rec(c, id, level - 1, bounds, f, nodes);
             if bounds {
                 if let Some(b) = children_bounds(&n.ch) {
                     n.bounds = b;
@@ -626,6 +668,7 @@ fn update_sorted_rec<S: Sharing>(
     level: u32,
     bounds: bool,
     f: &mut impl FnMut(usize, &mut Landmark),
+    nodes: &mut Nodes<S>,
 ) -> usize {
     match node {
         Tree::Leaf(leaf) if level == 0 => {
@@ -633,7 +676,7 @@ fn update_sorted_rec<S: Sharing>(
             if !ids.iter().any(present) {
                 return 0;
             }
-            let l = S::make_mut(leaf);
+            let l = nodes.leaf_mut(leaf);
             let mut n = 0;
             for (k, id) in ids.iter().enumerate() {
                 let i = id & (LEAF - 1);
@@ -648,14 +691,14 @@ fn update_sorted_rec<S: Sharing>(
             n
         }
         Tree::Inner(inner) if level > 0 => {
-            let n = S::make_mut(inner);
+            let n = nodes.inner_mut(inner);
             let (mut done, mut at) = (0, 0);
             while at < ids.len() {
                 let child = child_index(ids[at], level);
                 let len = ids[at..].partition_point(|&id| child_index(id, level) == child);
                 if let Some(c) = n.ch[child].as_mut() {
                     let chunk = &ids[at..at + len];
-                    done += update_sorted_rec(c, chunk, first + at, level - 1, bounds, f);
+                    done += update_sorted_rec(c, chunk, first + at, level - 1, bounds, f, nodes);
                 }
                 at += len;
             }
@@ -733,7 +776,75 @@ impl<'a, S: Sharing> Iterator for Iter<'a, S> {
 
 #[cfg(test)]
 mod tests {
+    use std::collections::BTreeMap;
+
+    use rand::{rngs::StdRng, RngExt, SeedableRng};
+
     use super::*;
+
+    fn at(x: f64) -> Landmark {
+        Landmark {
+            mean: Vector2::new(x, -x),
+            cov: Matrix2::identity(),
+            ..EMPTY
+        }
+    }
+
+    #[test]
+    fn pooled_maps_reuse_dropped_nodes_and_never_one_still_in_use() {
+        let mut rng = StdRng::seed_from_u64(9);
+        let mut base = ParticleMap::default().pooled();
+        for i in 0..300 {
+            base.insert(at(i as f64));
+        }
+        let model: BTreeMap<usize, Landmark> = base.iter().map(|(i, l)| (i, *l)).collect();
+        let mut live = vec![(base.share(), model)];
+        let mut reused = 0;
+        for step in 0..3000 {
+            let from = rng.random_range(0..live.len());
+            let (mut map, mut model) = (live[from].0.share(), live[from].1.clone());
+            let before = map.pool.as_ref().unwrap().borrow().spares();
+            let id = rng.random_range(0..map.next_id() + 3);
+            match rng.random_range(0..4u32) {
+                0 => {
+                    let i = map.insert(at(step as f64));
+                    model.insert(i, at(step as f64));
+                }
+                1 => assert_eq!(map.remove(id), model.remove(&id).is_some()),
+                2 => {
+                    let ids = [id / 2, id];
+                    map.update_sorted(&ids, |_, l| l.count += 1);
+                    for i in ids {
+                        if let Some(l) = model.get_mut(&i) {
+                            l.count += 1;
+                        }
+                    }
+                }
+                _ => {
+                    assert!(map.set(id, at(-(step as f64))));
+                    model.insert(id, at(-(step as f64)));
+                }
+            }
+            reused += before.saturating_sub(map.pool.as_ref().unwrap().borrow().spares());
+            live.push((map, model));
+            if live.len() > 6 {
+                // Drops a map: its unshared nodes go back to the pool.
+                live.swap_remove(rng.random_range(0..live.len()));
+            }
+        }
+        for (map, model) in &live {
+            assert_eq!(map.len(), model.len());
+            assert!(map
+                .iter()
+                .map(|(i, l)| (i, *l))
+                .eq(model.iter().map(|(i, l)| (*i, *l))));
+        }
+        assert!(base.iter().all(|(i, l)| l.mean.x == i as f64));
+        assert!(
+            reused > 1000,
+            "the copies came from the pool ({reused} spares used)"
+        );
+    }
 
     #[test]
     fn a_map_without_the_index_still_finds_moved_landmarks() {

@@ -24,8 +24,8 @@ pub trait Sharing: sealed::Sealed + Clone + Debug + Sized + 'static {
     const CLONE_SHARES: bool;
     /// A node of its own.
     fn new<T: Clone + Debug>(value: T) -> Self::Ptr<T>;
-    /// The node, copied first if another map shares it.
-    fn make_mut<T: Clone + Debug>(ptr: &mut Self::Ptr<T>) -> &mut T;
+    /// The node if no other map shares it.
+    fn get_mut<T: Clone + Debug>(ptr: &mut Self::Ptr<T>) -> Option<&mut T>;
     /// Whether both point to the same node.
     fn ptr_eq<T: Clone + Debug>(a: &Self::Ptr<T>, b: &Self::Ptr<T>) -> bool;
 }
@@ -53,8 +53,8 @@ impl Sharing for Atomic {
         Arc::new(value)
     }
 
-    fn make_mut<T: Clone + Debug>(ptr: &mut Arc<T>) -> &mut T {
-        Arc::make_mut(ptr)
+    fn get_mut<T: Clone + Debug>(ptr: &mut Arc<T>) -> Option<&mut T> {
+        Arc::get_mut(ptr)
     }
 
     fn ptr_eq<T: Clone + Debug>(a: &Arc<T>, b: &Arc<T>) -> bool {
@@ -70,8 +70,8 @@ impl Sharing for Local {
         Rc::new(value)
     }
 
-    fn make_mut<T: Clone + Debug>(ptr: &mut Rc<T>) -> &mut T {
-        Rc::make_mut(ptr)
+    fn get_mut<T: Clone + Debug>(ptr: &mut Rc<T>) -> Option<&mut T> {
+        Rc::get_mut(ptr)
     }
 
     fn ptr_eq<T: Clone + Debug>(a: &Rc<T>, b: &Rc<T>) -> bool {
