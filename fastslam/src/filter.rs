@@ -193,8 +193,8 @@ impl<M: MotionModel> FastSlam<M> {
     }
 
     /// A filter whose particles all start at `initial_pose` sharing one prior `map` (copied
-    /// once into a [`ParticleMap`], then O(1) per particle: the map is persistent). Landmark ids of the prior are kept, so known-association
-    /// observations can refer to them.
+    /// once into a [`ParticleMap`], then O(1) per particle: the map is persistent). Landmark ids
+    /// of the prior are kept, so known-association observations can refer to them.
     pub fn with_map<S: Sharing>(
         motion: M,
         sensor: RangeBearing,

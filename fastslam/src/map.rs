@@ -509,12 +509,14 @@ impl<S: Sharing> Drop for LandmarkMap<S> {
     }
 }
 
-// SAFETY: a `ParticleMap`'s `Rc` counts are touched only by `share`, by `make_mut` through
-// `&mut self` and by drops. `Clone` copies every node and reads never touch a count, so any
-// number of threads may read one map (`Sync`). Maps that share nodes come only from `share`,
+// SAFETY: the `Rc` counts of a `ParticleMap`'s nodes and of its pool (and the pool's `RefCell`)
+// are touched only by `share`, by the copy-on-write and pool of methods taking `&mut self`, and
+// by drops. `Clone` copies every node and takes no pool, and reads touch neither, so any number
+// of threads may read one map (`Sync`). Maps that share nodes or a pool come only from `share`,
 // which the crate calls on the particles of one `FastSlam` (and its scratch), from methods
-// taking `&mut FastSlam`; the filter is not `Clone` and hands out no owned particle or map, so
-// every map sharing a node is inside the same filter and moves with it (`Send`).
+// taking `&mut FastSlam` or owning it; the filter is not `Clone` and hands out no owned particle
+// or map, so every map sharing a node or a pool is inside the same filter and moves with it
+// (`Send`).
 unsafe impl Send for LandmarkMap<Local> {}
 // SAFETY: see `Send` above.
 unsafe impl Sync for LandmarkMap<Local> {}
