@@ -4,8 +4,8 @@
 use std::collections::BTreeMap;
 
 use khepera_fastslam::{
-    Association, Atomic, Config, FastSlam, Landmark, LandmarkMap, Local, ParticleMap, Pose,
-    RangeBearing, ResampleMode, Sharing, Unicycle, VelocityControl,
+    Association, Atomic, Config, FastSlam, Landmark, LandmarkMap, Local, Observation, ParticleMap,
+    Pose, RangeBearing, ResampleMode, Sharing, Unicycle, VelocityControl,
 };
 use nalgebra::{Matrix2, Vector2};
 use rand::{rngs::StdRng, RngExt, SeedableRng};
@@ -290,4 +290,80 @@ fn maps_and_filters_go_to_other_threads() {
     send_sync::<LandmarkMap>();
     send_sync::<ParticleMap>();
     send_sync::<FastSlam<Unicycle>>();
+}
+
+/// A filter on a prior of 1,000 landmarks that resamples every step, after `steps` steps of 5
+/// known observations drawn with `seed`; `hop` moves it to a new thread every `hop` steps.
+fn run_filter(seed: u64, steps: usize, hop: Option<usize>) -> Vec<(f64, f64, Vec<(usize, f64)>)> {
+    let mut prior = LandmarkMap::new();
+    for i in 0..1000 {
+        prior.insert(lm(i as f64 * 0.1));
+    }
+    let config = Config {
+        particles: 50,
+        association: Association::Known,
+        resample: ResampleMode::Always,
+        ..Config::default()
+    };
+    let sensor = RangeBearing::from_std(0.1, 0.01);
+    let motion = Unicycle::new(0.05, 0.01);
+    let mut slam = FastSlam::with_map(motion, sensor, config, Pose::ORIGIN, prior).unwrap();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let u = VelocityControl {
+        v: 0.1,
+        omega: 0.05,
+        dt: 0.1,
+    };
+    for step in 0..steps {
+        let obs: Vec<Observation> = (0..5)
+            .map(|_| {
+                Observation::with_id(rng.random_range(1.0..5.0), 0.1, rng.random_range(0..1000))
+            })
+            .collect();
+        if hop.is_some_and(|h| step % h == 0) {
+            let (moved, back) = std::thread::spawn(move || {
+                slam.step(&u, &obs, &mut rng);
+                (slam, rng)
+            })
+            .join()
+            .unwrap();
+            (slam, rng) = (moved, back);
+        } else {
+            slam.step(&u, &obs, &mut rng);
+        }
+    }
+    slam.particles()
+        .iter()
+        .map(|p| {
+            let means = p
+                .map
+                .iter()
+                .step_by(97)
+                .map(|(i, l)| (i, l.mean.x))
+                .collect();
+            (p.pose.x, p.log_weight, means)
+        })
+        .collect()
+}
+
+#[test]
+fn filters_on_other_threads_give_the_results_they_give_alone() {
+    let alone: Vec<_> = (1..=3).map(|seed| run_filter(seed, 60, None)).collect();
+    let threads: Vec<_> = (1..=3)
+        .map(|seed| std::thread::spawn(move || run_filter(seed, 60, None)))
+        .collect();
+    for (seed, (t, want)) in threads.into_iter().zip(&alone).enumerate() {
+        assert_eq!(
+            &t.join().unwrap(),
+            want,
+            "seed {}: on its own thread",
+            seed + 1
+        );
+    }
+    assert_eq!(
+        run_filter(1, 60, Some(7)),
+        alone[0],
+        "moved between threads"
+    );
+    assert_ne!(alone[0], alone[1]);
 }
