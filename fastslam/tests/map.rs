@@ -292,9 +292,12 @@ fn maps_and_filters_go_to_other_threads() {
     send_sync::<FastSlam<Unicycle>>();
 }
 
+/// A particle's x, log-weight and every 97th landmark's (id, mean x).
+type ParticleSummary = (f64, f64, Vec<(usize, f64)>);
+
 /// A filter on a prior of 1,000 landmarks that resamples every step, after `steps` steps of 5
 /// known observations drawn with `seed`; `hop` moves it to a new thread every `hop` steps.
-fn run_filter(seed: u64, steps: usize, hop: Option<usize>) -> Vec<(f64, f64, Vec<(usize, f64)>)> {
+fn run_filter(seed: u64, steps: usize, hop: Option<usize>) -> Vec<ParticleSummary> {
     let mut prior = LandmarkMap::new();
     for i in 0..1000 {
         prior.insert(lm(i as f64 * 0.1));
