@@ -130,7 +130,8 @@ fn bench_finds_the_data_sets_from_anywhere_or_says_which_flag_to_pass() {
         .success();
     let stdout = String::from_utf8(ok.get_output().stdout.clone()).unwrap();
     assert!(
-        stdout.contains("| PythonRobotics scenario, fastslam2"),
+        stdout.contains("| PythonRobotics scenario, fastslam2")
+            && stdout.contains("| ours, best (s) | median (s) |"),
         "{stdout}"
     );
 }

@@ -1,5 +1,6 @@
 //! `khepera bench`: the engine's speed on the peers' own workloads (issue 12's table), the
-//! filter's own wall time, best of several runs, so a user can compare on their machine.
+//! filter's own wall time, best and median of several runs, so a user can compare on their
+//! machine and see how noisy it is.
 
 use clap::Args as ClapArgs;
 
@@ -10,7 +11,7 @@ use khepera::fastslam::{Algorithm, Association, ResampleMode};
 /// Arguments of `khepera bench`.
 #[derive(Debug, ClapArgs)]
 pub struct Args {
-    /// Runs per workload; the best (shortest) filter time is printed.
+    /// Runs per workload; the best (shortest) and the median filter time are printed.
     #[arg(long, default_value_t = 3)]
     pub runs: usize,
     /// Skip workloads with more particles than this (Bailey at 6,400 takes the longest).
@@ -28,27 +29,46 @@ pub struct Args {
     pub data: Option<std::path::PathBuf>,
 }
 
-/// One workload: name, particles, the work it does (particle-steps), the peer's figure.
+/// One workload: name, particles, its runs' times, the peer's figure.
 struct Row {
     name: String,
     particles: usize,
-    steps: usize,
-    best_s: f64,
+    timed: Timed,
     peer: &'static str,
 }
 
-fn best(
-    runs: usize,
-    mut one: impl FnMut() -> anyhow::Result<(f64, usize)>,
-) -> anyhow::Result<(f64, usize)> {
-    let mut best = (f64::INFINITY, 0);
-    for _ in 0..runs.max(1) {
-        let (t, steps) = one()?;
-        if t < best.0 {
-            best = (t, steps);
+/// The filter times of a workload's runs and the steps of one run.
+struct Timed {
+    /// The runs' filter times, shortest first.
+    times_s: Vec<f64>,
+    steps: usize,
+}
+
+impl Timed {
+    /// `runs` runs of `one`, which returns a run's filter time and steps.
+    fn of(
+        runs: usize,
+        mut one: impl FnMut() -> anyhow::Result<(f64, usize)>,
+    ) -> anyhow::Result<Self> {
+        let mut times_s = Vec::with_capacity(runs);
+        let mut steps = 0;
+        for _ in 0..runs.max(1) {
+            let (t, n) = one()?;
+            times_s.push(t);
+            steps = n;
         }
+        times_s.sort_by(f64::total_cmp);
+        Ok(Self { times_s, steps })
     }
-    Ok(best)
+
+    fn best(&self) -> f64 {
+        self.times_s[0]
+    }
+
+    fn median(&self) -> f64 {
+        let n = self.times_s.len();
+        (self.times_s[(n - 1) / 2] + self.times_s[n / 2]) / 2.0
+    }
 }
 
 /// Runs `khepera bench`.
@@ -93,15 +113,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         let frac = (sc.params.n_effective / sc.params.particles as f64).clamp(0.0, 1.0);
         let o = opts(m, Algorithm::FastSlam1, ResampleMode::EffectiveBelow(frac));
-        let (best_s, steps) = best(args.runs, || {
+        let timed = Timed::of(args.runs, || {
             let r = bailey::run(&sc, &o, false)?.report;
             Ok((r.wall_time_s, r.steps))
         })?;
         rows.push(Row {
             name: format!("Bailey webmap, FastSLAM 1.0, M={m}, known, heading estimated"),
             particles: m,
-            steps,
-            best_s,
+            timed,
             peer,
         });
     }
@@ -119,15 +138,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     ];
     for (alg, name, peer) in pr_peer {
         let o = opts(100, alg, ResampleMode::EffectiveBelow(1.0 / 1.5));
-        let (best_s, steps) = best(args.runs, || {
+        let timed = Timed::of(args.runs, || {
             let r = python_robotics::run(&o)?.report;
             Ok((r.wall_time_s, r.steps))
         })?;
         rows.push(Row {
             name: format!("PythonRobotics scenario, {name}, M=100, known"),
             particles: 100,
-            steps,
-            best_s,
+            timed,
             peer,
         });
     }
@@ -140,30 +158,60 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         o.association = Association::MaximumLikelihood;
         let params = victoria_park::VpParams::default();
-        let (best_s, steps) = best(args.runs, || {
+        let timed = Timed::of(args.runs, || {
             let r = victoria_park::run(&data, &o, &params)?.report;
             Ok((r.wall_time_s, r.scans))
         })?;
         rows.push(Row {
             name: "Victoria Park, FastSLAM 2.0, M=100, ML".into(),
             particles: 100,
-            steps,
-            best_s,
+            timed,
             peer: "2003 paper: FastSLAM 2.0 with 1 particle 54 s on 1 GHz",
         });
     }
     println!(
-        "khepera bench: filter time, best of {} runs, seed {} (release builds only are meaningful)",
+        "khepera bench: filter time of {} runs, seed {} (release builds only are meaningful; a \
+         median well above the best means a busy machine)",
         args.runs, args.seed
     );
-    println!("| workload | steps | ours (s) | ns per particle-step | peer (issue 12) |");
-    println!("|---|---|---|---|---|");
+    println!(
+        "| workload | steps | ours, best (s) | median (s) | ns per particle-step (best) | peer (issue 12) |"
+    );
+    println!("|---|---|---|---|---|---|");
     for r in rows {
-        let ns = r.best_s * 1e9 / (r.particles * r.steps.max(1)) as f64;
+        let t = &r.timed;
+        let ns = t.best() * 1e9 / (r.particles * t.steps.max(1)) as f64;
         println!(
-            "| {} | {} | {:.4} | {:.0} | {} |",
-            r.name, r.steps, r.best_s, ns, r.peer
+            "| {} | {} | {:.4} | {:.4} | {:.0} | {} |",
+            r.name,
+            t.steps,
+            t.best(),
+            t.median(),
+            ns,
+            r.peer
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Timed;
+
+    #[test]
+    fn best_and_median_of_the_runs_whatever_their_order() {
+        for (times, best, median) in [
+            (vec![3.0], 3.0, 3.0),
+            (vec![5.0, 1.0, 4.0], 1.0, 4.0),
+            (vec![2.0, 8.0, 4.0, 6.0], 2.0, 5.0),
+        ] {
+            let mut left = times.clone().into_iter();
+            let t = Timed::of(times.len(), || Ok((left.next().unwrap(), 7))).unwrap();
+            assert_eq!(
+                (t.best(), t.median(), t.steps),
+                (best, median, 7),
+                "{times:?}"
+            );
+        }
+    }
 }
