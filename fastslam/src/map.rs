@@ -58,6 +58,7 @@ struct Bounds {
 }
 
 impl Bounds {
+    #[inline]
     fn of(l: &Landmark) -> Self {
         Self {
             min: l.mean,
@@ -66,6 +67,7 @@ impl Bounds {
         }
     }
 
+    #[inline]
     fn merge(&self, o: &Bounds) -> Self {
         Self {
             min: self.min.inf(&o.min),
@@ -145,6 +147,7 @@ enum Tree<S: Sharing> {
 }
 
 impl<S: Sharing> Tree<S> {
+    #[inline]
     fn bounds(&self) -> &Bounds {
         match self {
             Tree::Inner(n) => &n.bounds,
@@ -162,6 +165,7 @@ impl<S: Sharing> Tree<S> {
 }
 
 /// The bounds of existing children; `None` when all are empty.
+#[inline]
 fn children_bounds<S: Sharing>(ch: &[Option<Tree<S>>; FANOUT]) -> Option<Bounds> {
     let mut it = ch.iter().flatten();
     let first = *it.next()?.bounds();
