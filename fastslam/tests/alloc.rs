@@ -2,9 +2,11 @@
 //! allocations of 10 steps (predict + update) after a warm-up, for 100 and 1,000 particles,
 //! FastSLAM 1.0 and 2.0, known, greedy, joint and sampled association (the joint and sampled
 //! searches' candidates and stacks live in buffers the filter keeps), on a prior map of 100
-//! landmarks of which 5 are seen at every step. Resampling is off: a resampled duplicate shares
-//! its map with its twin, and its next update copies the O(log K) nodes on each touched
-//! landmark's path (the persistent map's copy-on-write).
+//! landmarks of which 5 are seen at every step. Then the same with resampling at every step: a
+//! resampled duplicate shares its map with its twin, and its next update copies the O(log K)
+//! nodes on each touched landmark's path (the persistent map's copy-on-write) into spare nodes
+//! the dropped particles gave back to the filter's pool, so once the pool is warm nothing is
+//! allocated either.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -53,6 +55,7 @@ fn steady_state_allocations(
     particles: usize,
     algorithm: Algorithm,
     association: Association,
+    resample: ResampleMode,
 ) -> usize {
     let mut map = LandmarkMap::new();
     let mut points = Vec::new();
@@ -70,7 +73,7 @@ fn steady_state_allocations(
         particles,
         algorithm,
         association,
-        resample: ResampleMode::Never,
+        resample,
         // Sampled association draws a new landmark with probability p0 / Σ: keep it at nil.
         new_landmark_likelihood: if association == Association::Sampled {
             1e-30
@@ -81,8 +84,13 @@ fn steady_state_allocations(
     };
     let sensor = RangeBearing::from_std(0.3, 0.05);
     let start = Pose::new(11.0, 11.0, 0.0);
-    let mut slam =
-        FastSlam::with_map(Unicycle::new(0.01, 0.001), sensor, config, start, map).unwrap();
+    // Resampling: enough pose noise for the weights to differ, so that duplicates are drawn.
+    let motion = if matches!(resample, ResampleMode::Never) {
+        Unicycle::new(0.01, 0.001)
+    } else {
+        Unicycle::new(0.1, 0.02)
+    };
+    let mut slam = FastSlam::with_map(motion, sensor, config, start, map).unwrap();
     let mut rng = StdRng::seed_from_u64(1);
     let obs: Vec<Observation> = [11, 12, 21, 22, 13]
         .iter()
@@ -96,7 +104,14 @@ fn steady_state_allocations(
         omega: 0.0,
         dt: 0.1,
     };
-    for _ in 0..3 {
+    // Warm-up: the buffers grow to their size and, when resampling, the node pool's spare lists
+    // too (after 10 steps 5-7 of their reallocations were still to come, after 60 none).
+    let warm_up = if matches!(resample, ResampleMode::Never) {
+        3
+    } else {
+        60
+    };
+    for _ in 0..warm_up {
         slam.step(&still, &obs, &mut rng);
     }
     let before = allocations();
@@ -118,10 +133,35 @@ fn the_steady_state_update_allocates_nothing() {
                 Association::MaximumLikelihood,
                 Association::Sampled,
             ] {
-                let n = steady_state_allocations(particles, algorithm, association);
+                let n = steady_state_allocations(
+                    particles,
+                    algorithm,
+                    association,
+                    ResampleMode::Never,
+                );
                 assert_eq!(
                     n, 0,
                     "{particles} particles, {algorithm:?}, {association:?}: {n} allocations in 10 steps"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn resampling_every_step_allocates_nothing_once_the_node_pool_is_warm() {
+    for particles in [100, 1000] {
+        for algorithm in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
+            for association in [Association::Known, Association::MaximumLikelihood] {
+                let n = steady_state_allocations(
+                    particles,
+                    algorithm,
+                    association,
+                    ResampleMode::Always,
+                );
+                assert_eq!(
+                    n, 0,
+                    "{particles} particles, {algorithm:?}, {association:?}, resampling: {n} allocations in 10 steps"
                 );
             }
         }
