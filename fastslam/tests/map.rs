@@ -254,21 +254,27 @@ fn a_particle_map_clone_copies_every_node() {
     assert!(back.iter().eq(a.iter()));
 }
 
-#[test]
-fn resampled_particles_share_their_maps_and_a_particle_clone_does_not() {
+/// A filter of `particles` particles that resamples every step, on a prior of `landmarks`
+/// landmarks spaced `spacing` apart.
+fn resampling_filter(particles: usize, landmarks: usize, spacing: f64) -> FastSlam<Unicycle> {
     let mut prior = LandmarkMap::new();
-    for i in 0..100 {
-        prior.insert(lm(i as f64));
+    for i in 0..landmarks {
+        prior.insert(lm(i as f64 * spacing));
     }
     let config = Config {
-        particles: 20,
+        particles,
         association: Association::Known,
         resample: ResampleMode::Always,
         ..Config::default()
     };
     let sensor = RangeBearing::from_std(0.1, 0.01);
     let motion = Unicycle::new(0.05, 0.01);
-    let mut slam = FastSlam::with_map(motion, sensor, config, Pose::ORIGIN, prior).unwrap();
+    FastSlam::with_map(motion, sensor, config, Pose::ORIGIN, prior).unwrap()
+}
+
+#[test]
+fn resampled_particles_share_their_maps_and_a_particle_clone_does_not() {
+    let mut slam = resampling_filter(20, 100, 1.0);
     let mut rng = StdRng::seed_from_u64(7);
     let u = VelocityControl {
         v: 0.1,
@@ -298,19 +304,7 @@ type ParticleSummary = (f64, f64, Vec<(usize, f64)>);
 /// A filter on a prior of 1,000 landmarks that resamples every step, after `steps` steps of 5
 /// known observations drawn with `seed`; `hop` moves it to a new thread every `hop` steps.
 fn run_filter(seed: u64, steps: usize, hop: Option<usize>) -> Vec<ParticleSummary> {
-    let mut prior = LandmarkMap::new();
-    for i in 0..1000 {
-        prior.insert(lm(i as f64 * 0.1));
-    }
-    let config = Config {
-        particles: 50,
-        association: Association::Known,
-        resample: ResampleMode::Always,
-        ..Config::default()
-    };
-    let sensor = RangeBearing::from_std(0.1, 0.01);
-    let motion = Unicycle::new(0.05, 0.01);
-    let mut slam = FastSlam::with_map(motion, sensor, config, Pose::ORIGIN, prior).unwrap();
+    let mut slam = resampling_filter(50, 1000, 0.1);
     let mut rng = StdRng::seed_from_u64(seed);
     let u = VelocityControl {
         v: 0.1,
