@@ -7,7 +7,7 @@ use super::adjust::check_sensor;
 use super::association::{self, existence, joint, sample, Context, ScanBuffers, Scored};
 use super::config::{Algorithm, Association, Config};
 use super::geometry::{sample_gaussian3, wrap_angle};
-use super::map::{LandmarkMap, Local, ParticleMap, Sharing};
+use super::map::{LandmarkMap, ParticleMap, Sharing};
 use super::measurement::{Observation, RangeBearing};
 use super::motion::MotionModel;
 use super::pose::Pose;
@@ -152,6 +152,31 @@ impl<M: MotionModel> FastSlam<M> {
         config: Config,
         initial_pose: Pose,
     ) -> Result<Self, FastSlamError> {
+        Self::with_prior(motion, sensor, config, initial_pose, ParticleMap::default())
+    }
+
+    /// A filter whose particles all start at `initial_pose` sharing one prior `map` (copied
+    /// once into a [`ParticleMap`], then O(1) per particle: the map is persistent). Landmark ids
+    /// of the prior are kept, so known-association observations can refer to them.
+    pub fn with_map<S: Sharing>(
+        motion: M,
+        sensor: RangeBearing,
+        config: Config,
+        initial_pose: Pose,
+        map: LandmarkMap<S>,
+    ) -> Result<Self, FastSlamError> {
+        Self::with_prior(motion, sensor, config, initial_pose, map.deep_copy())
+    }
+
+    /// [`with_map`](Self::with_map) of a map already copied for the filter: every particle
+    /// shares `prior`, its node pool and one walk of it for the tentative list.
+    fn with_prior(
+        motion: M,
+        sensor: RangeBearing,
+        config: Config,
+        initial_pose: Pose,
+        prior: ParticleMap,
+    ) -> Result<Self, FastSlamError> {
         config.validate()?;
         check_sensor(&sensor)?;
         if (config.confirm_after > 1 || config.negative_evidence) && sensor.field_of_view.is_none()
@@ -167,14 +192,13 @@ impl<M: MotionModel> FastSlam<M> {
                 "initial pose {initial_pose:?} is not finite"
             )));
         }
-        let log_w = -(config.particles as f64).ln();
-        let mut map = ParticleMap::default().pooled();
+        let mut map = prior.pooled();
         if !spatial_queries(&config) {
             map.drop_spatial_index();
         }
         let particle = Particle {
             pose: initial_pose,
-            log_weight: log_w,
+            log_weight: -(config.particles as f64).ln(),
             tentative: existence::Tentative::of(&map, config.confirm_after),
             map,
             pose_cov: Matrix3::zeros(),
@@ -190,30 +214,6 @@ impl<M: MotionModel> FastSlam<M> {
             joint_gates: association::joint_gates(config.gate_chi2, JOINT_GATES),
             scratch: Scratch::default(),
         })
-    }
-
-    /// A filter whose particles all start at `initial_pose` sharing one prior `map` (copied
-    /// once into a [`ParticleMap`], then O(1) per particle: the map is persistent). Landmark ids
-    /// of the prior are kept, so known-association observations can refer to them.
-    pub fn with_map<S: Sharing>(
-        motion: M,
-        sensor: RangeBearing,
-        config: Config,
-        initial_pose: Pose,
-        map: LandmarkMap<S>,
-    ) -> Result<Self, FastSlamError> {
-        let mut f = Self::new(motion, sensor, config, initial_pose)?;
-        let mut map = map.deep_copy::<Local>().pooled();
-        if !spatial_queries(&config) {
-            map.drop_spatial_index();
-        }
-        // One walk of the prior for all particles (it was one per particle: O(M·K)).
-        let tentative = existence::Tentative::of(&map, config.confirm_after);
-        for p in &mut f.particles {
-            p.map = map.share();
-            p.tentative = tentative;
-        }
-        Ok(f)
     }
 
     /// The configuration.

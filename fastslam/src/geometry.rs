@@ -140,15 +140,9 @@ pub fn sample_gaussian3<R: Rng + ?Sized>(mean: &Pose, cov: &Matrix3<f64>, rng: &
     let scale = sym.diagonal().amax().max(1e-300);
     for jitter in [0.0, 1e-12, 1e-9, 1e-6] {
         let m = sym + Matrix3::identity() * (jitter * scale);
-        if let Some([l00, l10, l11, l20, l21, l22]) = cholesky3(&m) {
-            // `L·z` as nalgebra's product sums it (column by column), the upper zeros included.
-            let zero = 0.0;
-            let d = Vector3::new(
-                (l00 * z[0] + zero * z[1]) + zero * z[2],
-                (l10 * z[0] + l11 * z[1]) + zero * z[2],
-                (l20 * z[0] + l21 * z[1]) + l22 * z[2],
-            );
-            let mut p = *mean + d;
+        if let Some(l) = cholesky3(&m) {
+            let [dx, dy, dt] = lower_times(&l, &z);
+            let mut p = *mean + Vector3::new(dx, dy, dt);
             p.theta = wrap_angle(p.theta);
             return p;
         }
@@ -168,6 +162,18 @@ fn cholesky3(m: &Matrix3<f64>) -> Option<[f64; 6]> {
     let l21 = (m[(2, 1)] - l10 * l20) / l11;
     let l22 = pivot((m[(2, 2)] - l20 * l20) - l21 * l21)?;
     Some([l00, l10, l11, l20, l21, l22])
+}
+
+/// `L·z` for the lower factor `l` of [`cholesky3`], summed as nalgebra's product sums it
+/// (column by column, the upper zeros included), so the same bits.
+#[inline]
+fn lower_times(&[l00, l10, l11, l20, l21, l22]: &[f64; 6], z: &[f64; 3]) -> [f64; 3] {
+    let zero = 0.0;
+    [
+        (l00 * z[0] + zero * z[1]) + zero * z[2],
+        (l10 * z[0] + l11 * z[1]) + zero * z[2],
+        (l20 * z[0] + l21 * z[1]) + l22 * z[2],
+    ]
 }
 
 /// `log Σ exp(xᵢ)` computed stably; `-∞` for an empty slice or all `-∞`.
@@ -289,14 +295,9 @@ mod tests {
             let bits = |f: Option<[f64; 6]>| f.map(|v| v.map(f64::to_bits));
             assert_eq!(bits(ours), bits(theirs), "{m}");
             let z = Vector3::new(next(), next(), next());
-            if let (Some(c), Some([l00, l10, l11, l20, l21, l22])) = (m.cholesky(), ours) {
+            if let (Some(c), Some(l)) = (m.cholesky(), ours) {
                 let d = c.l() * z;
-                let zero = 0.0;
-                let mine = [
-                    (l00 * z[0] + zero * z[1]) + zero * z[2],
-                    (l10 * z[0] + l11 * z[1]) + zero * z[2],
-                    (l20 * z[0] + l21 * z[1]) + l22 * z[2],
-                ];
+                let mine = lower_times(&l, &[z.x, z.y, z.z]);
                 assert_eq!(mine.map(f64::to_bits), [d.x, d.y, d.z].map(f64::to_bits));
             }
         }

@@ -105,7 +105,7 @@ pub(crate) fn score(
         mean,
         pose_cov,
     };
-    score_parts(&at, r, z, id, lm, f64::INFINITY).map(|(c, _)| c)
+    score_within(&at, r, z, id, lm, f64::INFINITY)
 }
 
 /// [`score`] for a caller that keeps only pairings with `d2 <= gate`: also `None` for some
