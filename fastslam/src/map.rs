@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::geometry::box_dist2;
+use super::geometry::{box_dist2, larger, smaller};
 
 mod pool;
 mod sharing;
@@ -70,9 +70,9 @@ impl Bounds {
     #[inline]
     fn merge(&self, o: &Bounds) -> Self {
         Self {
-            min: self.min.inf(&o.min),
-            max: self.max.sup(&o.max),
-            max_var: self.max_var.max(o.max_var),
+            min: Vector2::new(smaller(self.min.x, o.min.x), smaller(self.min.y, o.min.y)),
+            max: Vector2::new(larger(self.max.x, o.max.x), larger(self.max.y, o.max.y)),
+            max_var: larger(self.max_var, o.max_var),
         }
     }
 

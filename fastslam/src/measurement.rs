@@ -5,6 +5,7 @@ use nalgebra::{Matrix2, Matrix2x3, Vector2};
 use super::config::PerceptualRange;
 use super::geometry::wrap_angle;
 use super::pose::Pose;
+use super::trig;
 
 /// One range-bearing observation; the bearing is relative to the robot's heading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -112,7 +113,10 @@ impl Ranged {
     #[inline]
     pub fn with_bearing(self, pose: &Pose) -> Prediction {
         Prediction {
-            z: Vector2::new(self.range, wrap_angle(self.dy.atan2(self.dx) - pose.theta)),
+            z: Vector2::new(
+                self.range,
+                wrap_angle(trig::atan2(self.dy, self.dx) - pose.theta),
+            ),
             h_m: self.h_m,
             h_s: self.h_s,
         }

@@ -1,5 +1,6 @@
-//! Sine and cosine for the motion models' hot loops: one branch-free routine, evaluated either
-//! for one angle or for [`LANES`] angles at once in plain arrays the compiler vectorises.
+//! Sine, cosine and arctangent for the hot loops. Sine and cosine come from one branch-free
+//! routine, evaluated either for one angle or for [`LANES`] angles at once in plain arrays the
+//! compiler vectorises; `atan2` has its own module.
 //!
 //! The polynomials are Cephes' (S. L. Moshier) minimax fits on `[-π/4, π/4]` after a three-part
 //! Cody–Waite reduction by `π/2`, the scheme of Agner Fog's vector class library. Every step is
@@ -11,6 +12,9 @@
 //! go to libm.
 
 use std::iter::Fuse;
+
+mod atan2;
+pub(crate) use atan2::atan2;
 
 /// The angles evaluated together by [`sin_cos_lanes`].
 pub(crate) const LANES: usize = 4;
@@ -157,10 +161,11 @@ fn cos_of_reduced(r: f64) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn ulps(a: f64, b: f64) -> u64 {
+    /// The distance of `a` and `b` in units in the last place.
+    pub(crate) fn ulps(a: f64, b: f64) -> u64 {
         if a == b {
             return 0;
         }
