@@ -176,8 +176,12 @@ impl RangeBearing {
             return None;
         }
         let d = q.sqrt();
-        let h_m = Matrix2::new(dx / d, dy / d, -dy / q, dx / q);
-        let h_s = Matrix2x3::new(-dx / d, -dy / d, 0.0, dy / q, -dx / q, -1.0);
+        // One division: 1/d = d/q.
+        let inv_q = 1.0 / q;
+        let inv_d = d * inv_q;
+        let (ux, uy, vx, vy) = (dx * inv_d, dy * inv_d, dx * inv_q, dy * inv_q);
+        let h_m = Matrix2::new(ux, uy, -vy, vx);
+        let h_s = Matrix2x3::new(-ux, -uy, 0.0, vy, -vx, -1.0);
         Some(Ranged {
             dx,
             dy,
