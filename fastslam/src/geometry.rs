@@ -28,40 +28,11 @@ pub fn wrap_angle(a: f64) -> f64 {
     r
 }
 
-/// The larger of `a` and `b`, or `b` if either is NaN: one `maxsd`, where `f64::max` (which
-/// skips a NaN) takes several instructions. For the map's bounds and the box distances, whose
-/// NaN cases only make a box nearer (never pruned), not wrong.
-#[inline(always)]
-pub(crate) fn larger(a: f64, b: f64) -> f64 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
-/// The smaller of `a` and `b`, or `b` if either is NaN (see [`larger`]).
-#[inline(always)]
-pub(crate) fn smaller(a: f64, b: f64) -> f64 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-/// The distance by which `v` lies beyond the interval `lo..hi` (0 inside, and for NaN).
-#[inline(always)]
-pub(crate) fn beyond_interval(lo: f64, hi: f64, v: f64) -> f64 {
-    larger(larger(lo - v, v - hi), 0.0)
-}
-
-/// Squared distance from `p` to the axis-aligned box `min`..`max` (0 inside; 0 when a
-/// coordinate is NaN, so such a box is never pruned).
+/// Squared distance from `p` to the axis-aligned box `min`..`max` (0 inside).
 #[inline]
 pub(crate) fn box_dist2(min: &Vector2<f64>, max: &Vector2<f64>, p: &Vector2<f64>) -> f64 {
-    let dx = beyond_interval(min.x, max.x, p.x);
-    let dy = beyond_interval(min.y, max.y, p.y);
+    let dx = (min.x - p.x).max(p.x - max.x).max(0.0);
+    let dy = (min.y - p.y).max(p.y - max.y).max(0.0);
     dx * dx + dy * dy
 }
 

@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::geometry::{box_dist2, larger, smaller};
+use super::geometry::box_dist2;
 
 mod pool;
 mod sharing;
@@ -58,21 +58,36 @@ struct Bounds {
 }
 
 impl Bounds {
+    /// Bounds that no query prunes.
+    const EVERYWHERE: Bounds = Bounds {
+        min: Vector2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+        max: Vector2::new(f64::INFINITY, f64::INFINITY),
+        max_var: f64::INFINITY,
+    };
+
+    /// The bounds of one landmark; those of a landmark with a NaN mean or covariance trace
+    /// cover the plane, since a NaN in [`merge`](Self::merge)'s comparisons could drop the
+    /// other landmarks of its box from the bounds (every query then visits that landmark, and
+    /// no exact test accepts it).
     #[inline]
     fn of(l: &Landmark) -> Self {
+        let max_var = l.cov.trace();
+        if l.mean.x.is_nan() || l.mean.y.is_nan() || max_var.is_nan() {
+            return Self::EVERYWHERE;
+        }
         Self {
             min: l.mean,
             max: l.mean,
-            max_var: l.cov.trace(),
+            max_var,
         }
     }
 
     #[inline]
     fn merge(&self, o: &Bounds) -> Self {
         Self {
-            min: Vector2::new(smaller(self.min.x, o.min.x), smaller(self.min.y, o.min.y)),
-            max: Vector2::new(larger(self.max.x, o.max.x), larger(self.max.y, o.max.y)),
-            max_var: larger(self.max_var, o.max_var),
+            min: self.min.inf(&o.min),
+            max: self.max.sup(&o.max),
+            max_var: self.max_var.max(o.max_var),
         }
     }
 
@@ -850,6 +865,46 @@ mod tests {
             reused > 1000,
             "the copies came from the pool ({reused} spares used)"
         );
+    }
+
+    #[test]
+    fn a_landmark_with_nan_never_hides_its_neighbours() {
+        // A NaN mean or covariance must not shrink a box's bounds below its other landmarks.
+        let mut map = LandmarkMap::new();
+        for i in 0..300 {
+            let mut lm = Landmark {
+                mean: Vector2::new(i as f64, (i % 7) as f64),
+                cov: Matrix2::identity() * 0.01,
+                ..EMPTY
+            };
+            match i % 37 {
+                5 => lm.mean.x = f64::NAN,
+                11 => lm.mean.y = f64::NAN,
+                17 => lm.cov[(1, 1)] = f64::NAN,
+                _ => {}
+            }
+            map.insert(lm);
+        }
+        for q in 0..60 {
+            let p = Vector2::new(q as f64 * 5.1, (q % 5) as f64);
+            let within = |lm: &Landmark| (lm.mean - p).norm_squared() <= 9.0;
+            let mut found = Vec::new();
+            map.visit_near(
+                &p,
+                |v| 9.0 + v,
+                |id, lm| {
+                    if within(lm) {
+                        found.push(id);
+                    }
+                },
+            );
+            let all: Vec<usize> = map
+                .iter()
+                .filter(|(_, l)| within(l))
+                .map(|(i, _)| i)
+                .collect();
+            assert_eq!(found, all, "query at {p:?}");
+        }
     }
 
     #[test]

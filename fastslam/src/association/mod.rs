@@ -20,7 +20,7 @@
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2};
 
 use super::geometry::{
-    box_dist2, inverse_sym2, larger, quadratic_form2, sandwich2, sandwich23, wrap_angle,
+    box_dist2, inverse_sym2, quadratic_form2, sandwich2, sandwich23, wrap_angle,
 };
 use super::map::{Landmark, ParticleMap};
 use super::measurement::RangeBearing;
@@ -274,8 +274,8 @@ impl Hull {
     /// hull's box is at most its distance to each position).
     #[inline]
     fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, gate: f64) -> bool {
-        let dx = larger(larger(min.x - self.max.x, self.min.x - max.x), 0.0);
-        let dy = larger(larger(min.y - self.max.y, self.min.y - max.y), 0.0);
+        let dx = (min.x - self.max.x).max(self.min.x - max.x).max(0.0);
+        let dy = (min.y - self.max.y).max(self.min.y - max.y).max(0.0);
         dx * dx + dy * dy > 2.0 * (max_var + self.obs_tr + self.pose_tr) * gate
     }
 }

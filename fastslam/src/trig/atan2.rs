@@ -47,8 +47,8 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
         return y.atan2(x);
     }
     // The angle of (|x|, |y|) in the first quadrant, reduced by octants so that one division
-    // gives the polynomial's argument: π/2 − atan(|x|/|y|) when steep, π/4 + atan((|y|−|x|)/(|y|+|x|))
-    // near the diagonal.
+    // gives the polynomial's argument: π/2 − atan(|x|/|y|) when steep,
+    // π/4 + atan((|y|−|x|)/(|y|+|x|)) near the diagonal.
     let (base, low, arg) = if ya > TAN_3PI_8 * xa {
         (FRAC_PI_2, FRAC_PI_2_LO, -xa / ya)
     } else if ya > 0.66 * xa {
