@@ -471,7 +471,7 @@ impl<M: MotionModel> FastSlam<M> {
         }
     }
 
-    /// The scan's assignment for the joint and sampled associations into `scan.decisions`
+    /// The scan's assignment for the joint and sampled associations into `scan.assignment`
     /// (one per observation), returning the log-weight it contributes; `None` for the
     /// per-observation ones (known, greedy), which the updates run observation by observation.
     fn scan_plan<R: Rng + ?Sized>(
@@ -499,7 +499,7 @@ impl<M: MotionModel> FastSlam<M> {
             candidates,
             joint,
             sample,
-            decisions,
+            assignment,
             ..
         } = scan;
         let candidates = &candidates[..observations.len()];
@@ -514,7 +514,7 @@ impl<M: MotionModel> FastSlam<M> {
                     &self.joint_gates,
                     budget,
                     joint,
-                    decisions,
+                    assignment,
                 ))
             }
             Association::Sampled => Some(sample::assign(
@@ -524,7 +524,7 @@ impl<M: MotionModel> FastSlam<M> {
                 &self.joint_gates,
                 rng,
                 sample,
-                decisions,
+                assignment,
             )),
         }
     }

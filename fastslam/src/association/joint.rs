@@ -17,7 +17,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
 use super::super::pose::Pose;
-use super::{condition, score_within, Candidate, Context, Decision, Scored, Scoring};
+use super::{condition, score_within, Assignment, Candidate, Context, Decision, Scored, Scoring};
 
 /// The joint search's reusable stacks.
 #[derive(Debug, Default)]
@@ -37,8 +37,8 @@ pub(crate) struct Buffers {
 }
 
 /// The joint assignment of `observations` (`(z, R)` pairs) given their gated `candidates`, into
-/// `decisions` (one per observation); `gates[k − 1]` is the joint gate of `k` pairings. Returns
-/// the assignment's log-likelihood.
+/// `out` (the pose conditioned in the search's order); `gates[k − 1]` is the joint gate of `k`
+/// pairings. Returns the assignment's log-likelihood.
 pub(crate) fn assign(
     cx: &Context<'_>,
     observations: &[(Vector2<f64>, Matrix2<f64>)],
@@ -46,7 +46,7 @@ pub(crate) fn assign(
     gates: &[f64],
     budget: usize,
     buffers: &mut Buffers,
-    decisions: &mut Vec<Decision>,
+    out: &mut Assignment,
 ) -> f64 {
     let n = observations.len();
     let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
@@ -68,6 +68,10 @@ pub(crate) fn assign(
     b.current.resize(n, Decision::New);
     b.options.clear();
     b.scored.clear();
+    let Assignment {
+        decisions,
+        posterior,
+    } = out;
     decisions.clear();
     let mut search = Search {
         cx,
@@ -77,11 +81,13 @@ pub(crate) fn assign(
         conditions,
         b,
         best: decisions,
+        best_pose: (cx.mean, cx.pose_cov),
         best_l: None,
         nodes: 0,
         budget,
     };
     search.dfs(0, cx.mean, cx.pose_cov, 0.0, 0.0, 0);
+    *posterior = search.best_pose;
     match search.best_l {
         Some(l) => l,
         None => {
@@ -99,8 +105,9 @@ struct Search<'a, 'c> {
     gates: &'a [f64],
     conditions: bool,
     b: &'a mut Buffers,
-    /// The best complete assignment found so far and its log-likelihood.
+    /// The best complete assignment found so far, its conditioned pose and its log-likelihood.
     best: &'a mut Vec<Decision>,
+    best_pose: (Pose, Matrix3<f64>),
     best_l: Option<f64>,
     nodes: usize,
     budget: usize,
@@ -129,6 +136,7 @@ impl Search<'_, '_> {
         if depth == self.b.order.len() {
             if log_l > best_l {
                 self.best_l = Some(log_l);
+                self.best_pose = (mean, cov);
                 self.best.clear();
                 self.best.extend_from_slice(&self.b.current);
             }

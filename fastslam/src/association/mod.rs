@@ -375,8 +375,18 @@ pub(crate) struct ScanBuffers {
     pub joint: joint::Buffers,
     /// The sampled association's buffers.
     pub sample: sample::Buffers,
-    /// The assignment: one decision per observation, in the scan's order.
+    /// The scan's assignment.
+    pub assignment: Assignment,
+}
+
+/// A scan's assignment and the pose it leads to.
+#[derive(Debug, Default)]
+pub(crate) struct Assignment {
+    /// One decision per observation, in the scan's order.
     pub decisions: Vec<Decision>,
+    /// The pose mean and covariance conditioned on the pairings, in the order the assignment
+    /// made them (FastSLAM 2.0's proposal; the prior when nothing conditions the pose).
+    pub posterior: (Pose, Matrix3<f64>),
 }
 
 impl ScanBuffers {

@@ -12,7 +12,7 @@ use nalgebra::{Matrix2, Vector2};
 use rand::{Rng, RngExt};
 
 use super::super::geometry::log_sum_exp;
-use super::{condition, score_within, Candidate, Context, Decision, Scored, Scoring};
+use super::{condition, score_within, Assignment, Candidate, Context, Decision, Scored, Scoring};
 
 /// The draws' reusable buffers.
 #[derive(Debug, Default)]
@@ -26,8 +26,8 @@ pub(crate) struct Buffers {
 }
 
 /// Draws the assignment of `observations` (`(z, R)` pairs) from their gated `candidates` into
-/// `decisions` (one per observation); `gates[k − 1]` is the joint gate of `k` pairings. Returns
-/// the log-weight the draws contribute.
+/// `out`; `gates[k − 1]` is the joint gate of `k` pairings. Returns the log-weight the draws
+/// contribute.
 pub(crate) fn assign<R: Rng + ?Sized>(
     cx: &Context<'_>,
     observations: &[(Vector2<f64>, Matrix2<f64>)],
@@ -35,11 +35,15 @@ pub(crate) fn assign<R: Rng + ?Sized>(
     gates: &[f64],
     rng: &mut R,
     buffers: &mut Buffers,
-    decisions: &mut Vec<Decision>,
+    out: &mut Assignment,
 ) -> f64 {
     let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
     let (mut mean, mut cov) = (cx.mean, cx.pose_cov);
     let Buffers { used, options, lls } = buffers;
+    let Assignment {
+        decisions,
+        posterior,
+    } = out;
     used.clear();
     let (mut d2_sum, mut log_weight) = (0.0, 0.0);
     decisions.clear();
@@ -92,5 +96,6 @@ pub(crate) fn assign<R: Rng + ?Sized>(
             None => decisions.push(Decision::New),
         }
     }
+    *posterior = (mean, cov);
     log_weight
 }

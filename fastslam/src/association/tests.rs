@@ -389,6 +389,117 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
 }
 
 #[test]
+fn the_assignments_posterior_is_the_prior_conditioned_on_its_pairings() {
+    // FastSLAM 2.0's proposal is the assignment's posterior: the prior conditioned on each
+    // pairing in the order the assignment made it (the search's order for the joint one, fewest
+    // candidates first; the scan's for the sampled one), each pairing scored at the pose its
+    // predecessors left. Its log-likelihood is the sum of those pairings' and `p0` per new one.
+    let sensor = RangeBearing::from_std(0.3, 0.03);
+    let gate = 9.21;
+    let gates = joint_gates(gate, 16);
+    let mut u = uniform(0x0dd_ba11_cafe);
+    let mut paired = 0;
+    for trial in 0..40 {
+        let mut map = ParticleMap::default();
+        for _ in 0..60 {
+            let lm = landmark(
+                u() * 40.0 - 20.0,
+                u() * 40.0 - 20.0,
+                10f64.powf(u() * 2.0 - 3.0),
+            );
+            map.insert(lm);
+        }
+        let mean = Pose::new(u() * 4.0 - 2.0, u() * 4.0 - 2.0, u() * 6.0 - 3.0);
+        let pose_cov = Matrix3::from_diagonal(&Vector3::new(0.3, 0.2, 0.01));
+        let cx = Context {
+            sensor: &sensor,
+            map: &map,
+            mean,
+            pose_cov,
+            gate,
+            log_p0: -12.0,
+        };
+        let landmarks: Vec<Landmark> = map.iter().map(|(_, lm)| *lm).collect();
+        let mut scan = ScanBuffers::default();
+        for k in 0..6 {
+            let lm = landmarks[(u() * landmarks.len() as f64) as usize];
+            let p = sensor.predict(&mean, &lm.mean).unwrap().z;
+            let z = Vector2::new(p.x + (u() - 0.5), p.y + (u() - 0.5) * 0.1 * k as f64);
+            scan.observations.push((z, sensor.r));
+        }
+        scan.collect_candidates(&cx);
+        let n = scan.observations.len();
+        let candidates = &scan.candidates[..n];
+        let mut search_order: Vec<usize> = (0..n).collect();
+        search_order.sort_by_key(|&i| candidates[i].len());
+        let mut rng = StdRng::seed_from_u64(trial);
+        for joint in [true, false] {
+            let l = if joint {
+                joint::assign(
+                    &cx,
+                    &scan.observations,
+                    candidates,
+                    &gates,
+                    10_000,
+                    &mut scan.joint,
+                    &mut scan.assignment,
+                )
+            } else {
+                sample::assign(
+                    &cx,
+                    &scan.observations,
+                    candidates,
+                    &gates,
+                    &mut rng,
+                    &mut scan.sample,
+                    &mut scan.assignment,
+                )
+            };
+            let order: Vec<usize> = if joint {
+                search_order.clone()
+            } else {
+                (0..n).collect()
+            };
+            let (mut m, mut p) = (mean, pose_cov);
+            let mut sum = 0.0;
+            let mut first = true;
+            for &i in &order {
+                let Decision::Existing(id) = scan.assignment.decisions[i] else {
+                    sum += cx.log_p0;
+                    continue;
+                };
+                let cand = candidates[i].iter().find(|c| c.prior.id == id).unwrap();
+                let (z, r) = &scan.observations[i];
+                let c = if first {
+                    cand.prior
+                } else {
+                    score(&sensor, &m, &p, r, z, id, &cand.lm).unwrap()
+                };
+                first = false;
+                (m, p) = condition(&m, &p, &c);
+                paired += 1;
+                if joint {
+                    sum += c.log_lik;
+                }
+            }
+            let (got_m, got_p) = scan.assignment.posterior;
+            let bits = |m: &Pose, p: &Matrix3<f64>| {
+                ([m.x, m.y, m.theta].map(f64::to_bits), p.map(f64::to_bits))
+            };
+            assert_eq!(
+                bits(&got_m, &got_p),
+                bits(&m, &p),
+                "trial {trial}, joint {joint}"
+            );
+            if joint {
+                assert_eq!(l.to_bits(), sum.to_bits(), "trial {trial}");
+            }
+        }
+    }
+    assert!(paired > 100, "{paired} pairings");
+}
+
+#[test]
 fn listed_tentative_landmarks_miss_as_the_walk_does() {
     // Two filters on the same draws, one testing its particles' listed tentative landmarks, the
     // other walking the map: a robot turning and moving among landmarks near and beyond the

@@ -70,7 +70,7 @@ impl<M: MotionModel> FastSlam<M> {
         if let Some(log_weight) = self.scan_plan(&p.map, &p.pose, &zero, obs, rng, &mut work.scan) {
             p.log_weight += log_weight;
             let scan = &work.scan;
-            for (i, (o, &d)) in obs.iter().zip(&scan.decisions).enumerate() {
+            for (i, (o, &d)) in obs.iter().zip(&scan.assignment.decisions).enumerate() {
                 let id = match d {
                     Decision::Existing(id) => {
                         // Each landmark is paired once, so it is unchanged since the candidates
@@ -223,26 +223,13 @@ impl<M: MotionModel> FastSlam<M> {
         } = work;
         proposal.start(p);
         if let Some(log_weight) = self.scan_plan(&p.map, &p.pose, &p.pose_cov, obs, rng, scan) {
+            // The search conditioned the pose on its pairings already: its posterior is the
+            // proposal.
             p.log_weight += log_weight;
-            for (i, (o, &d)) in obs.iter().zip(&scan.decisions).enumerate() {
+            (proposal.mean, proposal.cov) = scan.assignment.posterior;
+            for (i, &d) in scan.assignment.decisions.iter().enumerate() {
                 match d {
-                    Decision::Existing(id) => {
-                        let r = o.covariance_or(&self.sensor.r);
-                        let (mean, cov) = (&proposal.mean, &proposal.cov);
-                        let score = |lm: &Landmark| {
-                            association::score(&self.sensor, mean, cov, &r, &o.z, id, lm)
-                        };
-                        // The candidate's copy of the landmark; before the first pairing the
-                        // pose is the prior, where the candidate was scored.
-                        let c = match scan.candidate(i, id) {
-                            Some(k) if proposal.matched.is_empty() => Some(k.prior),
-                            Some(k) => score(&k.lm),
-                            None => p.map.get(id).and_then(score),
-                        };
-                        if let Some(c) = c {
-                            proposal.condition(&c, i);
-                        }
-                    }
+                    Decision::Existing(id) => proposal.matched.push((id, i)),
                     Decision::New => proposal.new.push(i),
                 }
             }
