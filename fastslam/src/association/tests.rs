@@ -299,6 +299,25 @@ fn uniform(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// What a scan of `map` seen from `mean` (pose covariance `pose_cov`) is associated in, with
+/// `ln p0 = −10`.
+fn scan_context<'a>(
+    sensor: &'a RangeBearing,
+    map: &'a ParticleMap,
+    mean: Pose,
+    pose_cov: Matrix3<f64>,
+    gate: f64,
+) -> Context<'a> {
+    Context {
+        sensor,
+        map,
+        mean,
+        pose_cov,
+        gate,
+        log_p0: -10.0,
+    }
+}
+
 #[test]
 fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
     // Random maps (covariances from tiny to huge, some nearly singular), poses with and without
@@ -327,14 +346,7 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
             2 => Matrix3::new(1.0, 0.999, 0.0, 0.999, 1.0, 0.0, 0.0, 0.0, 1e-8),
             _ => Matrix3::from_diagonal(&Vector3::new(1e-4, 1e-4, 1e-6)),
         };
-        let cx = Context {
-            sensor: &sensor,
-            map: &map,
-            mean,
-            pose_cov,
-            gate,
-            log_p0: -10.0,
-        };
+        let cx = scan_context(&sensor, &map, mean, pose_cov, gate);
         let mut scan = ScanBuffers::default();
         let landmarks: Vec<(usize, Landmark)> = map.iter().map(|(id, lm)| (id, *lm)).collect();
         for k in 0..8 {
@@ -411,14 +423,7 @@ fn the_assignments_posterior_is_the_prior_conditioned_on_its_pairings() {
         }
         let mean = Pose::new(u() * 4.0 - 2.0, u() * 4.0 - 2.0, u() * 6.0 - 3.0);
         let pose_cov = Matrix3::from_diagonal(&Vector3::new(0.3, 0.2, 0.01));
-        let cx = Context {
-            sensor: &sensor,
-            map: &map,
-            mean,
-            pose_cov,
-            gate,
-            log_p0: -12.0,
-        };
+        let cx = scan_context(&sensor, &map, mean, pose_cov, gate);
         let landmarks: Vec<Landmark> = map.iter().map(|(_, lm)| *lm).collect();
         let mut scan = ScanBuffers::default();
         for k in 0..6 {
