@@ -25,6 +25,7 @@ use super::geometry::{
 use super::map::{Landmark, ParticleMap};
 use super::measurement::RangeBearing;
 use super::pose::Pose;
+use super::trig;
 
 pub(crate) mod existence;
 pub(crate) mod joint;
@@ -207,11 +208,12 @@ pub(crate) struct Reach {
 impl Reach {
     fn new(cx: &Context<'_>, r: &Matrix2<f64>, z: &Vector2<f64>) -> Self {
         let (mean, pose_cov) = (&cx.mean, &cx.pose_cov);
-        let (sa, ca) = (mean.theta + z.y).sin_cos();
-        let jr = Matrix2::new(ca, -z.x * sa, sa, z.x * ca);
+        let (s, c) = trig::sin_cos(mean.theta + z.y);
         Self {
-            at: cx.sensor.inverse(mean, z),
-            obs_tr: (jr * r * jr.transpose()).trace(),
+            at: Vector2::new(mean.x + z.x * c, mean.y + z.x * s),
+            // The trace of `J·R·Jᵀ`, `J` the Jacobian of the position by (range, bearing): its
+            // cross terms cancel.
+            obs_tr: r[(0, 0)] + z.x * z.x * r[(1, 1)],
             pose_tr: pose_cov[(0, 0)] + pose_cov[(1, 1)] + z.x * z.x * pose_cov[(2, 2)],
         }
     }

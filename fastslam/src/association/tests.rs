@@ -364,12 +364,18 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
             let reach = Reach::new(&cx, r, z);
             let mut want = Vec::new();
             for (id, lm) in &landmarks {
-                if !reach.near(&lm.mean, lm.cov.trace(), gate) {
-                    continue;
-                }
+                let near = reach.near(&lm.mean, lm.cov.trace(), gate);
                 let Some(c) = score(&sensor, &mean, &pose_cov, r, z, *id, lm) else {
                     continue;
                 };
+                // The reach is a conservative bound: it never leaves out a pairing in the gate.
+                assert!(
+                    near || c.d2 > gate,
+                    "trial {trial}: {id} in the gate, out of reach"
+                );
+                if !near {
+                    continue;
+                }
                 let at = Scoring {
                     sensor: &sensor,
                     mean: &mean,
