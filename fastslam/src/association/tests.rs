@@ -368,7 +368,8 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
                 let Some(c) = score(&sensor, &mean, &pose_cov, r, z, *id, lm) else {
                     continue;
                 };
-                // The reach is a conservative bound: it never leaves out a pairing in the gate.
+                // The reach, a bound through the linearised Cartesian covariance, leaves out no
+                // pairing of these scans that is inside the gate.
                 assert!(
                     near || c.d2 > gate,
                     "trial {trial}: {id} in the gate, out of reach"
