@@ -208,6 +208,8 @@ pub(crate) struct Reach {
 impl Reach {
     fn new(cx: &Context<'_>, r: &Matrix2<f64>, z: &Vector2<f64>) -> Self {
         let (mean, pose_cov) = (&cx.mean, &cx.pose_cov);
+        // `RangeBearing::inverse` with the engine's own sine and cosine: the reach is only a
+        // prefilter, so its bits need not be libm's, which a new landmark's position keeps.
         let (s, c) = trig::sin_cos(mean.theta + z.y);
         Self {
             at: Vector2::new(mean.x + z.x * c, mean.y + z.x * s),
