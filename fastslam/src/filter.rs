@@ -15,8 +15,10 @@ use super::resample::{effective_sample_size, systematic_into, ResampleMode};
 use super::FastSlamError;
 
 mod particle_update;
+mod twins;
 
 use particle_update::Proposal;
+use twins::Twins;
 
 /// One particle: a pose hypothesis, its log-weight and its own (shared copy-on-write) map.
 #[derive(Debug, Clone)]
@@ -101,6 +103,8 @@ struct Scratch {
     work: Work,
     /// FastSLAM 2.0, known association: the proposals of a group of particles.
     group: Vec<Proposal>,
+    /// FastSLAM 2.0: resampling's copies of one particle, which share their proposal.
+    twins: Twins,
 }
 
 /// The per-particle buffers of one update.
@@ -329,11 +333,15 @@ impl<M: MotionModel> FastSlam<M> {
             && self.config.association == Association::Known;
         let group_size = if grouped { PROPOSAL_GROUP } else { 1 };
         s.group.resize_with(group_size, Proposal::default);
-        for group in particles.chunks_mut(group_size) {
+        let deterministic = self.config.algorithm == Algorithm::FastSlam2
+            && self.config.association != Association::Sampled;
+        s.twins.mark(&particles, deterministic);
+        for (k, group) in particles.chunks_mut(group_size).enumerate() {
+            let first = k * group_size;
             if grouped {
-                self.propose_known_group(group, &s.obs, &mut s.group);
+                self.propose_known_group(group, &s.obs, &mut s.group, &mut s.twins, first);
             }
-            for (p, proposal) in group.iter_mut().zip(s.group.iter_mut()) {
+            for (j, (p, proposal)) in group.iter_mut().zip(s.group.iter_mut()).enumerate() {
                 let w = &mut s.work;
                 w.seen.clear();
                 match self.config.algorithm {
@@ -341,7 +349,22 @@ impl<M: MotionModel> FastSlam<M> {
                     Algorithm::FastSlam2 if grouped => {
                         self.finish_fs2(p, &s.obs, proposal, rng, &mut w.seen, &mut w.ids)
                     }
-                    Algorithm::FastSlam2 => self.update_fs2(p, &s.obs, rng, w),
+                    Algorithm::FastSlam2 => {
+                        let i = first + j;
+                        if s.twins.is_twin(i) {
+                            s.twins.reuse(p, &mut w.proposal);
+                        } else {
+                            self.propose_fs2(p, &s.obs, rng, w);
+                            s.twins.keep(i, p, &w.proposal);
+                        }
+                        let Work {
+                            seen,
+                            ids,
+                            proposal,
+                            ..
+                        } = w;
+                        self.finish_fs2(p, &s.obs, proposal, rng, seen, ids)
+                    }
                 }
                 if let Some(fov) = &fov {
                     existence::apply_misses(p, &w.seen, &s.observed, fov, &rules, &mut w.missed);

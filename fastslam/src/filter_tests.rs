@@ -234,3 +234,85 @@ fn absent_covariance_is_the_fixed_r_path() {
         assert_ne!(run(algorithm, Some(r * 4.0)), fixed, "{algorithm:?}");
     }
 }
+
+/// A particle's pose, pose covariance, log-weight and landmarks.
+type ParticleState = (Pose, Matrix3<f64>, f64, Vec<(usize, Landmark)>);
+
+/// The three-posts run of [`run`] with FastSLAM 2.0, more motion noise and a finer sensor (so
+/// that the weights differ and resampling at every step makes twins), the predictions sampled
+/// after two steps without one (a pending heading deviation above 0.08 rad, which samples
+/// twins apart), the twins' proposals handed on or not: each particle's state at the end, and
+/// how many proposals were handed on.
+fn twins_run(association: Association, hand_on: bool) -> (Vec<ParticleState>, usize) {
+    let motion = DiffDrive {
+        wheel_base: 53.0,
+        noise_per_mm: 0.3,
+        noise_floor_mm: 0.1,
+    };
+    let sensor = RangeBearing::from_std(1.0, 5f64.to_radians());
+    let config = Config {
+        particles: 100,
+        algorithm: Algorithm::FastSlam2,
+        association,
+        resample: ResampleMode::Always,
+        max_pending_heading_std: 0.08,
+        ..Config::default()
+    };
+    let mut f = FastSlam::new(motion, sensor, config, Pose::ORIGIN).unwrap();
+    f.scratch.twins.disabled = !hand_on;
+    let posts = [
+        Vector2::new(60.0, 30.0),
+        Vector2::new(120.0, -25.0),
+        Vector2::new(200.0, 35.0),
+    ];
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut truth = Pose::ORIGIN;
+    let u = WheelTravel {
+        left: 8.0,
+        right: 8.5,
+    };
+    for step in 0..30 {
+        truth = motion.predict(&truth, &u);
+        let obs: Vec<Observation> = posts
+            .iter()
+            .enumerate()
+            .filter_map(|(id, p)| {
+                let d = p - truth.xy();
+                let b = wrap_angle(d.y.atan2(d.x) - truth.theta);
+                (d.norm() < 80.0 && b.abs() < 1.4)
+                    .then(|| Observation::with_id(d.norm() + 2.0 * randn(&mut rng), b, id))
+            })
+            .collect();
+        // Every third scan sees nothing: its update leaves the twins twins.
+        let obs = if step % 3 == 2 { &obs[..0] } else { &obs[..] };
+        f.step(&u, obs, &mut rng);
+    }
+    let states = f
+        .particles()
+        .iter()
+        .map(|p| {
+            let map = p.map.iter().map(|(id, lm)| (id, *lm)).collect();
+            (p.pose, p.pose_cov, p.log_weight, map)
+        })
+        .collect();
+    (states, f.scratch.twins.reused())
+}
+
+#[test]
+fn twins_handed_their_proposal_end_as_if_each_computed_it() {
+    for association in [
+        Association::Known,
+        Association::MaximumLikelihood,
+        Association::GreedyMaximumLikelihood,
+    ] {
+        let (handed_on, reused) = twins_run(association, true);
+        let (computed, none) = twins_run(association, false);
+        assert!(
+            reused > 300,
+            "{association:?}: {reused} proposals handed on"
+        );
+        assert_eq!(none, 0);
+        assert!(handed_on.iter().all(|s| !s.3.is_empty()));
+        assert_eq!(handed_on, computed, "{association:?}");
+    }
+}

@@ -479,6 +479,19 @@ impl<S: Sharing> LandmarkMap<S> {
         self.root.as_ref().map_or(0, count_nodes::<S>)
     }
 
+    /// Whether `other` is this map node for node (the two share their root), so that they hold
+    /// the same landmarks. O(1).
+    pub(crate) fn is_same(&self, other: &Self) -> bool {
+        let roots = match (&self.root, &other.root) {
+            (None, None) => true,
+            (Some(a), Some(b)) => a.ptr_eq(b),
+            _ => false,
+        };
+        roots
+            && (self.depth, self.len, self.next_id, self.unindexed)
+                == (other.depth, other.len, other.next_id, other.unindexed)
+    }
+
     /// Number of nodes that `self` and `other` share physically (same allocation at the same
     /// position): a measure of structural sharing.
     pub fn shared_nodes(&self, other: &Self) -> usize {

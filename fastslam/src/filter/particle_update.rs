@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2};
 use rand::Rng;
 
-use super::{FastSlam, Match, Outcome, Particle, Work};
+use super::{FastSlam, Match, Outcome, Particle, Twins, Work};
 use crate::association::{self, Decision, Scored};
 use crate::config::Association;
 use crate::geometry::{inverse_sym2, sample_gaussian3, sandwich2};
@@ -207,20 +207,16 @@ impl<M: MotionModel> FastSlam<M> {
         }
     }
 
-    pub(super) fn update_fs2<R: Rng + ?Sized>(
+    /// FastSLAM 2.0 with the joint, sampled or greedy association: the scan's association and
+    /// the proposal it gives into `work.proposal`, and its likelihood into the weight.
+    pub(super) fn propose_fs2<R: Rng + ?Sized>(
         &self,
         p: &mut Particle,
         obs: &[Observation],
         rng: &mut R,
         work: &mut Work,
     ) {
-        let Work {
-            seen,
-            ids,
-            scan,
-            proposal,
-            ..
-        } = work;
+        let Work { scan, proposal, .. } = work;
         proposal.start(p);
         if let Some(log_weight) = self.scan_plan(&p.map, &p.pose, &p.pose_cov, obs, rng, scan) {
             // The search conditioned the pose on its pairings already: its posterior is the
@@ -238,7 +234,6 @@ impl<M: MotionModel> FastSlam<M> {
                 self.propose_one(p, proposal, o, i);
             }
         }
-        self.finish_fs2(p, obs, proposal, rng, seen, ids);
     }
 
     /// FastSLAM 2.0 with one observation at a time (known or greedy association): conditions
@@ -261,19 +256,35 @@ impl<M: MotionModel> FastSlam<M> {
     /// FastSLAM 2.0 with known association, the proposals of a group of particles (one
     /// [`Proposal`] each): observation by observation, each particle in turn, so that the
     /// particles' chains of dependent operations (each pairing conditions the next one's pose)
-    /// interleave. The same operations per particle as [`update_fs2`](Self::update_fs2).
+    /// interleave. The same operations per particle as [`propose_fs2`](Self::propose_fs2).
+    /// The group's first particle is particle `first`; a twin takes its proposal from the
+    /// particle before it.
     pub(super) fn propose_known_group(
         &self,
         group: &mut [Particle],
         obs: &[Observation],
         proposals: &mut [Proposal],
+        twins: &mut Twins,
+        first: usize,
     ) {
-        for (p, proposal) in group.iter().zip(proposals.iter_mut()) {
-            proposal.start(p);
+        let computed = |j: usize| !twins.is_twin(first + j);
+        for (j, (p, proposal)) in group.iter().zip(proposals.iter_mut()).enumerate() {
+            if computed(j) {
+                proposal.start(p);
+            }
         }
         for (i, o) in obs.iter().enumerate() {
-            for (p, proposal) in group.iter_mut().zip(proposals.iter_mut()) {
-                self.propose_one(p, proposal, o, i);
+            for (j, (p, proposal)) in group.iter_mut().zip(proposals.iter_mut()).enumerate() {
+                if computed(j) {
+                    self.propose_one(p, proposal, o, i);
+                }
+            }
+        }
+        for (j, (p, proposal)) in group.iter_mut().zip(proposals.iter_mut()).enumerate() {
+            if twins.is_twin(first + j) {
+                twins.reuse(p, proposal);
+            } else {
+                twins.keep(first + j, p, proposal);
             }
         }
     }
@@ -323,6 +334,21 @@ pub(super) struct Proposal {
     cov: Matrix3<f64>,
     matched: Vec<(usize, usize)>,
     new: Vec<usize>,
+}
+
+impl Clone for Proposal {
+    fn clone(&self) -> Self {
+        let mut copy = Self::default();
+        copy.clone_from(self);
+        copy
+    }
+
+    /// Reuses `self`'s buffers (the derived `clone_from` would allocate new ones).
+    fn clone_from(&mut self, source: &Self) {
+        (self.mean, self.cov) = (source.mean, source.cov);
+        self.matched.clone_from(&source.matched);
+        self.new.clone_from(&source.new);
+    }
 }
 
 impl Proposal {
