@@ -520,6 +520,7 @@ impl<M: MotionModel> FastSlam<M> {
         let ScanBuffers {
             observations,
             candidates,
+            bounds,
             joint,
             sample,
             assignment,
@@ -533,7 +534,7 @@ impl<M: MotionModel> FastSlam<M> {
                 Some(joint::assign(
                     &cx,
                     observations,
-                    candidates,
+                    joint::Gated { candidates, bounds },
                     &self.joint_gates,
                     budget,
                     joint,

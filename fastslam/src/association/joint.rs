@@ -36,18 +36,27 @@ pub(crate) struct Buffers {
     scored: Vec<Scored>,
 }
 
-/// The joint assignment of `observations` (`(z, R)` pairs) given their gated `candidates`, into
+/// Each observation's gated candidates, and the bound of their pairings' log-likelihoods
+/// ([`ScanBuffers::bounds`](super::ScanBuffers::bounds)).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Gated<'a> {
+    pub candidates: &'a [Vec<Candidate>],
+    pub bounds: &'a [f64],
+}
+
+/// The joint assignment of `observations` (`(z, R)` pairs) given their `gated` candidates, into
 /// `out` (the pose conditioned in the search's order); `gates[k − 1]` is the joint gate of `k`
 /// pairings. Returns the assignment's log-likelihood.
 pub(crate) fn assign(
     cx: &Context<'_>,
     observations: &[(Vector2<f64>, Matrix2<f64>)],
-    candidates: &[Vec<Candidate>],
+    gated: Gated<'_>,
     gates: &[f64],
     budget: usize,
     buffers: &mut Buffers,
     out: &mut Assignment,
 ) -> f64 {
+    let Gated { candidates, bounds } = gated;
     let n = observations.len();
     let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
     let b = buffers;
@@ -57,11 +66,7 @@ pub(crate) fn assign(
     b.suffix.clear();
     b.suffix.resize(n + 1, 0.0);
     for d in (0..n).rev() {
-        let bound = candidates[b.order[d]]
-            .iter()
-            .map(|c| c.bound)
-            .fold(cx.log_p0, f64::max);
-        b.suffix[d] = b.suffix[d + 1] + bound;
+        b.suffix[d] = b.suffix[d + 1] + cx.log_p0.max(bounds[b.order[d]]);
     }
     b.used.clear();
     b.current.clear();

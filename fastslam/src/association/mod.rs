@@ -358,11 +358,6 @@ pub(crate) struct Candidate {
     pub lm: Landmark,
     /// The pairing scored at the prior pose mean and covariance.
     pub prior: Scored,
-    /// An upper bound of the pairing's log-likelihood at any pose reached by conditioning on
-    /// other pairings: with a zero innovation and no pose uncertainty (the innovation covariance
-    /// only shrinks to its landmark and measurement terms), or the prior's own without pose
-    /// uncertainty (FastSLAM 1.0, where nothing conditions the pose).
-    pub bound: f64,
 }
 
 /// The buffers of one scan's association, kept by the filter so that a steady-state scan
@@ -375,6 +370,13 @@ pub(crate) struct ScanBuffers {
     reach: Vec<Reach>,
     /// Per observation, its gated candidates (the first `observations.len()` are the scan's).
     pub candidates: Vec<Vec<Candidate>>,
+    /// Per observation, an upper bound of the log-likelihood of any of its pairings at any pose
+    /// reached by conditioning on other pairings (`−∞` without candidates): with a zero
+    /// innovation and no pose uncertainty (the innovation covariance only shrinks to its
+    /// landmark and measurement terms), so from the candidates' smallest determinant of those;
+    /// or the largest prior log-likelihood without pose uncertainty (FastSLAM 1.0, where
+    /// nothing conditions the pose).
+    pub bounds: Vec<f64>,
     /// The joint search's stacks.
     pub joint: joint::Buffers,
     /// The sampled association's buffers.
@@ -415,6 +417,18 @@ impl ScanBuffers {
         let (reach, candidates) = (&self.reach, &mut self.candidates[..n]);
         candidates.iter_mut().for_each(Vec::clear);
         let conditions = cx.pose_cov.iter().any(|v| *v != 0.0);
+        // Per observation, the smallest determinant without the pose's term (conditions) or
+        // the largest prior log-likelihood (no pose uncertainty).
+        let bounds = &mut self.bounds;
+        bounds.clear();
+        bounds.resize(
+            n,
+            if conditions {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            },
+        );
         let gate = cx.gate;
         let hull = Hull::new(reach);
         let at = cx.scoring();
@@ -437,20 +451,24 @@ impl ScanBuffers {
                         continue;
                     };
                     if c.d2 <= gate {
-                        let bound = if conditions {
-                            -LN_TAU - 0.5 * det_map.ln()
-                        } else {
-                            c.log_lik
-                        };
-                        candidates[i].push(Candidate {
-                            lm: *lm,
-                            prior: c,
-                            bound,
-                        });
+                        let b = &mut bounds[i];
+                        if !conditions {
+                            *b = b.max(c.log_lik);
+                        } else if det_map >= 0.0 {
+                            // A determinant that is negative or not a number bounds nothing.
+                            *b = b.min(det_map);
+                        }
+                        candidates[i].push(Candidate { lm: *lm, prior: c });
                     }
                 }
             },
         );
+        if conditions {
+            // `ln` is monotonic: the bound of the smallest determinant is the largest bound.
+            for b in bounds.iter_mut() {
+                *b = -LN_TAU - 0.5 * b.ln();
+            }
+        }
     }
 }
 

@@ -450,7 +450,10 @@ fn the_assignments_posterior_is_the_prior_conditioned_on_its_pairings() {
                 joint::assign(
                     &cx,
                     &scan.observations,
-                    candidates,
+                    joint::Gated {
+                        candidates,
+                        bounds: &scan.bounds,
+                    },
                     &gates,
                     10_000,
                     &mut scan.joint,
