@@ -410,41 +410,59 @@ impl Ackermann {
         (vc, vc / self.l * tan_a)
     }
 
-    /// The rates of `u` and of the four controls that `jacobian_control` differentiates by.
-    fn step_rates(&self, u: &SteerControl) -> [(f64, f64); 5] {
-        let (ev, es) = Self::control_steps(u);
-        [
-            self.rates(u.v, u.steer),
-            self.rates(u.v + ev, u.steer),
-            self.rates(u.v - ev, u.steer),
-            self.rates(u.v, u.steer + es),
-            self.rates(u.v, u.steer - es),
-        ]
+    /// The derivatives of the [`rates`](Self::rates) `(v_c, k)` by speed and steering:
+    /// `[[∂v_c/∂v, ∂v_c/∂α], [∂k/∂v, ∂k/∂α]]`.
+    fn rates_jacobian(&self, v: f64, steer: f64) -> Matrix2<f64> {
+        let tan_a = steer.tan();
+        let sec2 = 1.0 + tan_a * tan_a;
+        let d = 1.0 - tan_a * self.h / self.l;
+        let (vc_v, vc) = (1.0 / d, v / d);
+        let vc_s = vc / d * self.h / self.l * sec2;
+        Matrix2::new(
+            vc_v,
+            vc_s,
+            vc_v * tan_a / self.l,
+            (vc_s * tan_a + vc * sec2) / self.l,
+        )
     }
 
-    /// The finite-difference steps of speed and steering.
-    fn control_steps(u: &SteerControl) -> (f64, f64) {
-        (1e-6 * (1.0 + u.v.abs()), 1e-7)
+    /// The control noise of `u` carried to the rates: `N = J·M·Jᵀ`, `J` the
+    /// [`rates_jacobian`](Self::rates_jacobian) and `M` the noise's covariance (once per
+    /// control: it does not depend on the pose).
+    fn rate_noise(&self, u: &SteerControl) -> Matrix2<f64> {
+        let j = self.rates_jacobian(u.v, u.steer);
+        j * self.noise.covariance(u) * j.transpose()
     }
 
-    /// `∂h/∂u` by central differences, from [`step_rates`](Self::step_rates) and the heading's
-    /// sine and cosine.
-    fn jacobian_control_with(
-        &self,
-        pose: &Pose,
-        sc: (f64, f64),
-        r: &[(f64, f64); 5],
-        u: &SteerControl,
-    ) -> Matrix3x2<f64> {
-        let (ev, es) = Self::control_steps(u);
-        let at = |rate| self.raw_with(pose, sc, rate, u.dt).to_vector();
-        let dv = (at(r[1]) - at(r[2])) / (2.0 * ev);
-        let ds = (at(r[3]) - at(r[4])) / (2.0 * es);
-        Matrix3x2::from_columns(&[dv, ds])
+    /// The process noise `V·M·Vᵀ` with `V = ∂h/∂u = dt·G·J`: `G = ∂h/∂(v_c, k) / dt` (rows
+    /// `(cos φ, −(a sin φ + b cos φ))`, `(sin φ, a cos φ − b sin φ)`, `(0, 1)`), so
+    /// `dt²·G·N·Gᵀ` with `N` the [`rate_noise`](Self::rate_noise).
+    fn process_noise_with(&self, (s, c): (f64, f64), n: &Matrix2<f64>, dt: f64) -> Matrix3<f64> {
+        let g = [
+            (c, -(self.a * s + self.b * c)),
+            (s, self.a * c - self.b * s),
+        ];
+        let (n00, n01, n11) = (n[(0, 0)], n[(0, 1)], n[(1, 1)]);
+        // The rows of G·N; the third is N's second row.
+        let gn = g.map(|(g0, g1)| (g0 * n00 + g1 * n01, g0 * n01 + g1 * n11));
+        let dot = |(a0, a1): (f64, f64), (b0, b1): (f64, f64)| a0 * b0 + a1 * b1;
+        let dt2 = dt * dt;
+        let (q01, q02, q12) = (dot(gn[0], g[1]), gn[0].1, gn[1].1);
+        Matrix3::new(
+            dot(gn[0], g[0]),
+            q01,
+            q02,
+            q01,
+            dot(gn[1], g[1]),
+            q12,
+            q02,
+            q12,
+            n11,
+        ) * dt2
     }
 
-    /// The successor without heading wrapping (smooth for finite differences), given the
-    /// heading's sine and cosine and the control's [`rates`](Self::rates).
+    /// The successor without heading wrapping, given the heading's sine and cosine and the
+    /// control's [`rates`](Self::rates).
     fn raw_with(&self, pose: &Pose, (s, c): (f64, f64), (vc, k): (f64, f64), dt: f64) -> Pose {
         Pose::new(
             pose.x + dt * (vc * c - k * (self.a * s + self.b * c)),
@@ -453,26 +471,33 @@ impl Ackermann {
         )
     }
 
-    fn jacobian_pose_with(&self, (s, c): (f64, f64), (vc, k): (f64, f64), dt: f64) -> Matrix3<f64> {
-        Matrix3::new(
-            1.0,
-            0.0,
+    /// The heading column of the pose Jacobian, `(∂x/∂φ, ∂y/∂φ)` (the rest is the identity).
+    fn heading_column(&self, (s, c): (f64, f64), (vc, k): (f64, f64), dt: f64) -> (f64, f64) {
+        (
             dt * (-vc * s - k * (self.a * c - self.b * s)),
-            0.0,
-            1.0,
             dt * (vc * c + k * (-self.a * s - self.b * c)),
-            0.0,
-            0.0,
-            1.0,
         )
     }
+}
+
+/// `F·P·Fᵀ` for a pose Jacobian `F` that is the identity but for its heading column
+/// `(f0, f1, 1)`, `P` symmetric (its upper triangle read): `P`'s first two rows and columns gain
+/// the heading's terms.
+fn through_heading(p: &Matrix3<f64>, (f0, f1): (f64, f64)) -> Matrix3<f64> {
+    let (p02, p12, p22) = (p[(0, 2)], p[(1, 2)], p[(2, 2)]);
+    let (a02, a12) = (p02 + f0 * p22, p12 + f1 * p22);
+    let a00 = p[(0, 0)] + f0 * p02 + f0 * a02;
+    let a01 = p[(0, 1)] + f0 * p12 + f1 * a02;
+    let a11 = p[(1, 1)] + f1 * p12 + f1 * a12;
+    Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, p22)
 }
 
 impl MotionModel for Ackermann {
     type Control = SteerControl;
 
     fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
-        let mut p = self.raw_with(pose, pose.theta.sin_cos(), self.rates(u.v, u.steer), u.dt);
+        let sc = trig::sin_cos(pose.theta);
+        let mut p = self.raw_with(pose, sc, self.rates(u.v, u.steer), u.dt);
         p.theta = wrap_angle(p.theta);
         p
     }
@@ -492,12 +517,13 @@ impl MotionModel for Ackermann {
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
-        self.jacobian_pose_with(pose.theta.sin_cos(), self.rates(u.v, u.steer), u.dt)
+        let sc = trig::sin_cos(pose.theta);
+        let (f0, f1) = self.heading_column(sc, self.rates(u.v, u.steer), u.dt);
+        Matrix3::new(1.0, 0.0, f0, 0.0, 1.0, f1, 0.0, 0.0, 1.0)
     }
 
     fn process_noise(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
-        let jc = self.jacobian_control_with(pose, pose.theta.sin_cos(), &self.step_rates(u), u);
-        map_control_noise(&jc, &self.noise.covariance(u))
+        self.process_noise_with(trig::sin_cos(pose.theta), &self.rate_noise(u), u.dt)
     }
 
     fn propagate_each<'a>(
@@ -505,13 +531,12 @@ impl MotionModel for Ackermann {
         items: impl Iterator<Item = (&'a mut Pose, &'a mut Matrix3<f64>)>,
         u: &SteerControl,
     ) {
-        let (rates, m) = (self.step_rates(u), self.noise.covariance(u));
+        let (rates, n) = (self.rates(u.v, u.steer), self.rate_noise(u));
         for (pose, cov) in items {
-            let sc = pose.theta.sin_cos();
-            let f = self.jacobian_pose_with(sc, rates[0], u.dt);
-            let q = map_control_noise(&self.jacobian_control_with(pose, sc, &rates, u), &m);
-            *cov = f * *cov * f.transpose() + q;
-            let mut p = self.raw_with(pose, sc, rates[0], u.dt);
+            let sc = trig::sin_cos(pose.theta);
+            let f = self.heading_column(sc, rates, u.dt);
+            *cov = through_heading(cov, f) + self.process_noise_with(sc, &n, u.dt);
+            let mut p = self.raw_with(pose, sc, rates, u.dt);
             p.theta = wrap_angle(p.theta);
             *pose = p;
         }

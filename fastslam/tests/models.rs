@@ -56,17 +56,21 @@ fn check<M: MotionModel>(name: &str, model: &M, pose: Pose, u: &M::Control) {
     let mut batch = starts.clone();
     model.sample_each(batch.iter_mut(), u, &mut StdRng::seed_from_u64(7));
     assert_eq!(batch, one_by_one, "{name}: sample_each against sample");
-    // `propagate_each` gives what predict, jacobian_pose and process_noise give pose by pose.
-    let cov0 = Matrix3::identity() * 0.01;
+    // `propagate_each` gives what predict, jacobian_pose and process_noise give pose by pose:
+    // the pose to the bit, the covariance up to the rounding of a model's own arrangement of
+    // `F·P·Fᵀ + Q` (the Ackermann model's takes the structure of its `F`).
+    let cov0 = Matrix3::new(
+        0.01, 0.002, -0.001, 0.002, 0.02, 0.003, -0.001, 0.003, 0.005,
+    );
     let mut items: Vec<(Pose, Matrix3<f64>)> = starts.iter().map(|p| (*p, cov0)).collect();
     model.propagate_each(items.iter_mut().map(|(p, c)| (p, c)), u);
     for (s, (p, c)) in starts.iter().zip(&items) {
+        assert_eq!(*p, model.predict(s, u), "{name}: propagate_each's pose");
         let f = model.jacobian_pose(s, u);
         let want = f * cov0 * f.transpose() + model.process_noise(s, u);
-        assert_eq!(
-            (*p, *c),
-            (model.predict(s, u), want),
-            "{name}: propagate_each"
+        assert!(
+            (c - want).norm() <= 1e-14 * want.norm(),
+            "{name}: propagate_each's covariance {c:?} against {want:?}"
         );
     }
 }
@@ -209,4 +213,44 @@ fn ackermann_straight_line_moves_the_laser_forward() {
         },
     );
     assert!(pose_error(&p, &Pose::new(1.0, 0.0, 0.0)).norm() < 1e-12);
+}
+
+/// The Ackermann model's process noise (its analytic control Jacobian) against `V·M·Vᵀ` with `V`
+/// by central differences of `predict` in speed and steering, at several poses and controls.
+#[test]
+fn ackermann_process_noise_matches_the_control_jacobian_by_differences() {
+    let noise = SteerNoise::new(0.05, 0.008);
+    let m = Ackermann::victoria_park(noise);
+    for (k, (v, steer)) in [(3.0, 0.1), (0.5, -0.4), (8.0, 0.5), (0.0, 0.2)]
+        .into_iter()
+        .enumerate()
+    {
+        let u = SteerControl {
+            v,
+            steer,
+            dt: 0.025,
+        };
+        let pose = Pose::new(40.0 * k as f64, -3.0, wrap_angle(1.9 * k as f64 - 2.5));
+        let column = |dv: f64, ds: f64, e: f64| {
+            let at = |sign: f64| {
+                let w = SteerControl {
+                    v: v + sign * dv,
+                    steer: steer + sign * ds,
+                    dt: u.dt,
+                };
+                m.predict(&pose, &w)
+            };
+            pose_error(&at(1.0), &at(-1.0)) / (2.0 * e)
+        };
+        let (ev, es) = (1e-5, 1e-6);
+        let jac = nalgebra::Matrix3x2::from_columns(&[column(ev, 0.0, ev), column(0.0, es, es)]);
+        let (sv, sg) = noise.control_std(&u);
+        let cov = nalgebra::Matrix2::new(sv * sv, 0.0, 0.0, sg * sg);
+        let want = jac * cov * jac.transpose();
+        let q = m.process_noise(&pose, &u);
+        assert!(
+            (q - want).norm() <= 1e-6 * want.norm(),
+            "v {v}, steer {steer}: {q:?} against {want:?}"
+        );
+    }
 }
