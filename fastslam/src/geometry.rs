@@ -93,22 +93,25 @@ pub(crate) fn sandwich2(h: &Matrix2<f64>, sigma: &Matrix2<f64>) -> (Matrix2<f64>
     (b, c)
 }
 
-/// `H·P` and `H·P·Hᵀ` of a 2×3 `h` and a symmetric 3×3 `p` (its upper triangle read); the second
-/// is exactly symmetric.
+/// `H·P` and `H·P·Hᵀ` of a range-bearing pose Jacobian `h` (`[[a, b, 0], [c, d, −1]]`: its
+/// last column is read as that) and a symmetric 3×3 `p` (its upper triangle read); the second is
+/// exactly symmetric. The general product's bits, as `x + 0·y = x` and `x + (−1)·y = x − y`
+/// (but for the sign of a zero sum, or a `p` that is not finite).
 #[inline]
-pub(crate) fn sandwich23(h: &Matrix2x3<f64>, p: &Matrix3<f64>) -> (Matrix2x3<f64>, Matrix2<f64>) {
+pub(crate) fn sandwich_pose(
+    h: &Matrix2x3<f64>,
+    p: &Matrix3<f64>,
+) -> (Matrix2x3<f64>, Matrix2<f64>) {
+    debug_assert!(h[(0, 2)] == 0.0 && h[(1, 2)] == -1.0);
     let sym = |i: usize, j: usize| p[(i.min(j), i.max(j))];
-    let mut hp = Matrix2x3::zeros();
-    for i in 0..2 {
-        for j in 0..3 {
-            hp[(i, j)] = h[(i, 0)] * sym(0, j) + h[(i, 1)] * sym(1, j) + h[(i, 2)] * sym(2, j);
-        }
-    }
-    let dot = |i: usize, j: usize| {
-        hp[(i, 0)] * h[(j, 0)] + hp[(i, 1)] * h[(j, 1)] + hp[(i, 2)] * h[(j, 2)]
-    };
-    let c01 = dot(0, 1);
-    (hp, Matrix2::new(dot(0, 0), c01, c01, dot(1, 1)))
+    let (h00, h01, h10, h11) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
+    let row0 = |j: usize| h00 * sym(0, j) + h01 * sym(1, j);
+    let row1 = |j: usize| h10 * sym(0, j) + h11 * sym(1, j) - sym(2, j);
+    let hp = Matrix2x3::new(row0(0), row0(1), row0(2), row1(0), row1(1), row1(2));
+    let c01 = hp[(0, 0)] * h10 + hp[(0, 1)] * h11 - hp[(0, 2)];
+    let c00 = hp[(0, 0)] * h00 + hp[(0, 1)] * h01;
+    let c11 = hp[(1, 0)] * h10 + hp[(1, 1)] * h11 - hp[(1, 2)];
+    (hp, Matrix2::new(c00, c01, c01, c11))
 }
 
 /// The inverse and the determinant of a symmetric 2×2 `s` (its upper triangle read) in closed
@@ -241,7 +244,7 @@ mod tests {
         assert_eq!(c[(0, 1)], c[(1, 0)]);
         let hs = Matrix2x3::new(-0.6, -0.8, 0.0, 0.032, -0.024, -1.0);
         let p = Matrix3::new(0.2, 0.01, 0.02, 0.01, 0.3, -0.03, 0.02, -0.03, 0.1);
-        let (a, d) = sandwich23(&hs, &p);
+        let (a, d) = sandwich_pose(&hs, &p);
         assert!((a - hs * p).norm() < 1e-12);
         assert!((d - hs * p * hs.transpose()).norm() < 1e-12);
         assert_eq!(d[(0, 1)], d[(1, 0)]);
@@ -252,6 +255,46 @@ mod tests {
         assert!((quadratic_form2(&v, &inv) - (v.transpose() * inv * v)[(0, 0)]).abs() < 1e-12);
         assert!(inverse_sym2(&Matrix2::new(1.0, 2.0, 2.0, 1.0)).is_none());
         assert!(inverse_sym2(&Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)).is_none());
+    }
+
+    #[test]
+    fn the_pose_sandwich_gives_the_general_products_bits() {
+        // The three-term sums of `H·P` and `H·P·Hᵀ` with `H`'s last column (0, −1), as a
+        // general 2×3 product takes them, on random Jacobians and covariances.
+        let general = |h: &Matrix2x3<f64>, p: &Matrix3<f64>| {
+            let hp = Matrix2x3::from_fn(|i, j| {
+                h[(i, 0)] * p[(0, j)] + h[(i, 1)] * p[(1, j)] + h[(i, 2)] * p[(2, j)]
+            });
+            let dot = |i: usize, j: usize| {
+                hp[(i, 0)] * h[(j, 0)] + hp[(i, 1)] * h[(j, 1)] + hp[(i, 2)] * h[(j, 2)]
+            };
+            (hp, Matrix2::new(dot(0, 0), dot(0, 1), dot(0, 1), dot(1, 1)))
+        };
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for i in 0..100_000 {
+            let scale = 10f64.powi(i % 9 - 4);
+            let h = Matrix2x3::new(next(), next(), 0.0, next() * scale, next() * scale, -1.0);
+            let a = Matrix3::from_fn(|_, _| next() * scale);
+            let p = a * a.transpose();
+            let (want, got) = (general(&h, &p), sandwich_pose(&h, &p));
+            let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(got.0.as_slice()),
+                bits(want.0.as_slice()),
+                "{h:?} {p:?}"
+            );
+            assert_eq!(
+                bits(got.1.as_slice()),
+                bits(want.1.as_slice()),
+                "{h:?} {p:?}"
+            );
+        }
     }
 
     #[test]

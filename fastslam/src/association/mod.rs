@@ -20,7 +20,7 @@
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2};
 
 use super::geometry::{
-    box_dist2, inverse_sym2, quadratic_form2, sandwich2, sandwich23, wrap_angle,
+    box_dist2, inverse_sym2, quadratic_form2, sandwich2, sandwich_pose, wrap_angle,
 };
 use super::map::{Landmark, ParticleMap};
 use super::measurement::RangeBearing;
@@ -154,7 +154,7 @@ fn score_parts(
     let hs_cov = if pose_cov.iter().all(|&c| c == 0.0) {
         Matrix2x3::zeros()
     } else {
-        let (hs_cov, s_pose) = sandwich23(&ranged.h_s, pose_cov);
+        let (hs_cov, s_pose) = sandwich_pose(&ranged.h_s, pose_cov);
         s += s_pose;
         hs_cov
     };
@@ -165,6 +165,9 @@ fn score_parts(
     let v = RangeBearing::innovation(z, &pred.z);
     let (s_inv, det) = inverse_sym2(&s)?;
     let d2 = quadratic_form2(&v, &s_inv);
+    if d2 > gate {
+        return None;
+    }
     let log_lik = -0.5 * d2 - LN_TAU - 0.5 * det.ln();
     let c = Scored {
         id,
