@@ -164,7 +164,7 @@ impl Search<'_, '_> {
                 continue;
             }
             let c = if at_prior {
-                cand.prior
+                cand.prior_score()
             } else {
                 let at = Scoring {
                     sensor: self.cx.sensor,

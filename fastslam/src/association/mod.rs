@@ -120,7 +120,7 @@ pub(crate) fn score_within(
     lm: &Landmark,
     gate: f64,
 ) -> Option<Scored> {
-    score_parts(at, r, z, id, lm, gate).map(|(c, _)| c)
+    score_parts::<true>(at, r, z, id, lm, gate).map(|(c, _)| c)
 }
 
 /// What a pairing is scored from: the sensor, the pose mean and the pose covariance.
@@ -134,17 +134,19 @@ pub(crate) struct Scoring<'a> {
     pub pose_cov: &'a Matrix3<f64>,
 }
 
-/// [`score`] and the determinant of the innovation covariance without the pose's term; `None`
-/// also for some pairings beyond `gate` ([`beyond_by_range`]; `∞`: none).
+/// [`score`] and the determinants of the innovation covariance and of that covariance without
+/// the pose's term; `None` also for some pairings beyond `gate` ([`beyond_by_range`]; `∞`: none).
+/// Without `LOG_LIK` the score's log-likelihood is left NaN ([`Candidate::prior_score`] takes it
+/// from the determinant when it is needed).
 #[inline(always)]
-fn score_parts(
+fn score_parts<const LOG_LIK: bool>(
     at: &Scoring<'_>,
     r: &Matrix2<f64>,
     z: &Vector2<f64>,
     id: usize,
     lm: &Landmark,
     gate: f64,
-) -> Option<(Scored, f64)> {
+) -> Option<(Scored, Dets)> {
     let (mean, pose_cov) = (at.mean, at.pose_cov);
     let ranged = at.sensor.predict_range(mean, &lm.mean)?;
     let (hm_cov, s_map) = sandwich2(&ranged.h_m, &lm.cov);
@@ -168,7 +170,11 @@ fn score_parts(
     if d2 > gate {
         return None;
     }
-    let log_lik = -0.5 * d2 - LN_TAU - 0.5 * det.ln();
+    let log_lik = if LOG_LIK {
+        log_likelihood(d2, det)
+    } else {
+        f64::NAN
+    };
     let c = Scored {
         id,
         d2,
@@ -178,7 +184,21 @@ fn score_parts(
         hm_cov,
         hs_cov,
     };
-    Some((c, det_map))
+    Some((c, Dets { det, det_map }))
+}
+
+/// The determinants of a pairing's innovation covariance, with and without the pose's term.
+#[derive(Debug, Clone, Copy)]
+struct Dets {
+    det: f64,
+    det_map: f64,
+}
+
+/// The log-likelihood of a pairing of squared Mahalanobis distance `d2` and innovation
+/// covariance determinant `det`.
+#[inline(always)]
+fn log_likelihood(d2: f64, det: f64) -> f64 {
+    -0.5 * d2 - LN_TAU - 0.5 * det.ln()
 }
 
 /// Whether the range innovation `v_r` alone puts a pairing of innovation covariance `s` beyond
@@ -359,8 +379,24 @@ pub(crate) fn condition(mean: &Pose, cov: &Matrix3<f64>, c: &Scored) -> (Pose, M
 pub(crate) struct Candidate {
     /// The landmark's estimate.
     pub lm: Landmark,
-    /// The pairing scored at the prior pose mean and covariance.
+    /// The pairing scored at the prior pose mean and covariance; with FastSLAM 2.0 its
+    /// log-likelihood is NaN until needed (the search scores most pairings again at a
+    /// conditioned pose first), see [`prior_score`](Self::prior_score).
     pub prior: Scored,
+    /// The determinant of the prior pairing's innovation covariance.
+    det: f64,
+}
+
+impl Candidate {
+    /// The pairing scored at the prior pose, its log-likelihood included.
+    #[inline]
+    pub fn prior_score(&self) -> Scored {
+        let mut c = self.prior;
+        if c.log_lik.is_nan() {
+            c.log_lik = log_likelihood(c.d2, self.det);
+        }
+        c
+    }
 }
 
 /// The buffers of one scan's association, kept by the filter so that a steady-state scan
@@ -450,7 +486,12 @@ impl ScanBuffers {
                         continue;
                     }
                     let (z, r) = &observations[i];
-                    let Some((c, det_map)) = score_parts(&at, r, z, id, lm, gate) else {
+                    let scored = if conditions {
+                        score_parts::<false>(&at, r, z, id, lm, gate)
+                    } else {
+                        score_parts::<true>(&at, r, z, id, lm, gate)
+                    };
+                    let Some((c, Dets { det, det_map })) = scored else {
                         continue;
                     };
                     if c.d2 <= gate {
@@ -461,7 +502,11 @@ impl ScanBuffers {
                             // A determinant that is negative or not a number bounds nothing.
                             *b = b.min(det_map);
                         }
-                        candidates[i].push(Candidate { lm: *lm, prior: c });
+                        candidates[i].push(Candidate {
+                            lm: *lm,
+                            prior: c,
+                            det,
+                        });
                     }
                 }
             },

@@ -57,7 +57,7 @@ pub(crate) fn assign<R: Rng + ?Sized>(
                 .filter(|cand| !used.contains(&cand.prior.id))
                 .filter_map(|cand| {
                     if at_prior {
-                        Some(cand.prior)
+                        Some(cand.prior_score())
                     } else {
                         let at = Scoring {
                             sensor: cx.sensor,

@@ -396,7 +396,7 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
             for (g, w) in got.iter().zip(&want) {
                 assert_eq!(g.prior.id, w.id);
                 assert_eq!(g.prior.d2.to_bits(), w.d2.to_bits());
-                assert_eq!(g.prior.log_lik.to_bits(), w.log_lik.to_bits());
+                assert_eq!(g.prior_score().log_lik.to_bits(), w.log_lik.to_bits());
             }
             found += want.len();
         }
@@ -486,7 +486,7 @@ fn the_assignments_posterior_is_the_prior_conditioned_on_its_pairings() {
                 let cand = candidates[i].iter().find(|c| c.prior.id == id).unwrap();
                 let (z, r) = &scan.observations[i];
                 let c = if first {
-                    cand.prior
+                    cand.prior_score()
                 } else {
                     score(&sensor, &m, &p, r, z, id, &cand.lm).unwrap()
                 };
