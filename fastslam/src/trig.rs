@@ -95,15 +95,15 @@ pub(crate) fn sin_lanes(x: [f64; LANES]) -> [f64; LANES] {
 /// The items of `items` in groups of [`LANES`], in order, the last group padded with `None`:
 /// the shape [`sin_cos_lanes`] takes. Allocates nothing.
 #[inline(always)]
-pub(crate) fn lanes<'a, T: 'a, I: Iterator<Item = &'a mut T>>(items: I) -> Lanes<Fuse<I>> {
+pub(crate) fn lanes<I: Iterator>(items: I) -> Lanes<Fuse<I>> {
     Lanes(items.fuse())
 }
 
 /// The iterator of [`lanes`].
 pub(crate) struct Lanes<I>(I);
 
-impl<'a, T: 'a, I: Iterator<Item = &'a mut T>> Iterator for Lanes<I> {
-    type Item = [Option<&'a mut T>; LANES];
+impl<I: Iterator> Iterator for Lanes<I> {
+    type Item = [Option<I::Item>; LANES];
 
     #[inline(always)]
     fn next(&mut self) -> Option<Self::Item> {

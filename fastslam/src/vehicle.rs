@@ -532,13 +532,20 @@ impl MotionModel for Ackermann {
         u: &SteerControl,
     ) {
         let (rates, n) = (self.rates(u.v, u.steer), self.rate_noise(u));
-        for (pose, cov) in items {
-            let sc = trig::sin_cos(pose.theta);
-            let f = self.heading_column(sc, rates, u.dt);
-            *cov = through_heading(cov, f) + self.process_noise_with(sc, &n, u.dt);
-            let mut p = self.raw_with(pose, sc, rates, u.dt);
-            p.theta = wrap_angle(p.theta);
-            *pose = p;
+        for mut group in trig::lanes(items) {
+            let headings = group
+                .each_ref()
+                .map(|item| item.as_ref().map_or(0.0, |(p, _)| p.theta));
+            let (s, c) = trig::sin_cos_lanes(headings);
+            for (k, item) in group.iter_mut().enumerate() {
+                let Some((pose, cov)) = item else { continue };
+                let sc = (s[k], c[k]);
+                let f = self.heading_column(sc, rates, u.dt);
+                **cov = through_heading(cov, f) + self.process_noise_with(sc, &n, u.dt);
+                let mut p = self.raw_with(pose, sc, rates, u.dt);
+                p.theta = wrap_angle(p.theta);
+                **pose = p;
+            }
         }
     }
 }
