@@ -174,50 +174,67 @@ fn bad_observation_covariances_are_ignored() {
     }
 }
 
+/// The robot of the three-posts runs: a Khepera's wheel base, odometry noise `noise_per_mm`.
+fn posts_robot(noise_per_mm: f64) -> DiffDrive {
+    DiffDrive {
+        wheel_base: 53.0,
+        noise_per_mm,
+        noise_floor_mm: 0.1,
+    }
+}
+
+/// Drives `f` 30 steps of 8 and 8.5 mm of wheel travel past three posts; each step's scan sees
+/// the posts within 80 mm and 1.4 rad, their ranges with a noise of 2 mm drawn from `rng`, and
+/// `observe(step, range, bearing, post)` makes each observation, or empties the scan (`None`).
+fn drive_past_posts(
+    f: &mut FastSlam<DiffDrive>,
+    rng: &mut StdRng,
+    mut observe: impl FnMut(usize, f64, f64, usize) -> Option<Observation>,
+) {
+    let posts = [
+        Vector2::new(60.0, 30.0),
+        Vector2::new(120.0, -25.0),
+        Vector2::new(200.0, 35.0),
+    ];
+    let motion = *f.motion();
+    let mut truth = Pose::ORIGIN;
+    let u = WheelTravel {
+        left: 8.0,
+        right: 8.5,
+    };
+    for step in 0..30 {
+        truth = motion.predict(&truth, &u);
+        let obs: Option<Vec<Observation>> = posts
+            .iter()
+            .enumerate()
+            .filter_map(|(id, p)| {
+                let d = p - truth.xy();
+                let b = wrap_angle(d.y.atan2(d.x) - truth.theta);
+                (d.norm() < 80.0 && b.abs() < 1.4).then(|| (id, d.norm() + 2.0 * randn(rng), b))
+            })
+            .map(|(id, range, b)| observe(step, range, b, id))
+            .collect();
+        f.step(&u, obs.as_deref().unwrap_or(&[]), rng);
+    }
+}
+
 /// A noisy diff-drive run past three posts with ML association; `cov` maps R to each
 /// observation's own covariance (`None`: none given).
 fn run(
     algorithm: Algorithm,
     cov: Option<Matrix2<f64>>,
 ) -> (Vec<Pose>, Vec<f64>, Vec<(usize, Landmark)>) {
-    let motion = DiffDrive {
-        wheel_base: 53.0,
-        noise_per_mm: 0.05,
-        noise_floor_mm: 0.1,
-    };
     let sensor = RangeBearing::from_std(3.0, 5f64.to_radians());
     let config = Config {
         particles: 20,
         algorithm,
         ..Config::default()
     };
-    let mut f = FastSlam::new(motion, sensor, config, Pose::ORIGIN).unwrap();
-    let posts = [
-        Vector2::new(60.0, 30.0),
-        Vector2::new(120.0, -25.0),
-        Vector2::new(200.0, 35.0),
-    ];
-    let mut rng = StdRng::seed_from_u64(11);
-    let mut truth = Pose::ORIGIN;
-    let u = WheelTravel {
-        left: 8.0,
-        right: 8.5,
-    };
-    for _ in 0..30 {
-        truth = motion.predict(&truth, &u);
-        let obs: Vec<Observation> = posts
-            .iter()
-            .filter_map(|p| {
-                let d = p - truth.xy();
-                let b = wrap_angle(d.y.atan2(d.x) - truth.theta);
-                (d.norm() < 80.0 && b.abs() < 1.4).then(|| {
-                    let o = Observation::new(d.norm() + 2.0 * randn(&mut rng), b);
-                    cov.map_or(o, |c| o.with_covariance(c))
-                })
-            })
-            .collect();
-        f.step(&u, &obs, &mut rng);
-    }
+    let mut f = FastSlam::new(posts_robot(0.05), sensor, config, Pose::ORIGIN).unwrap();
+    drive_past_posts(&mut f, &mut StdRng::seed_from_u64(11), |_, range, b, _| {
+        let o = Observation::new(range, b);
+        Some(cov.map_or(o, |c| o.with_covariance(c)))
+    });
     let poses = f.particles().iter().map(|p| p.pose).collect();
     (poses, f.weights(), f.best_map())
 }
@@ -244,11 +261,6 @@ type ParticleState = (Pose, Matrix3<f64>, f64, Vec<(usize, Landmark)>);
 /// twins apart), the twins' proposals handed on or not: each particle's state at the end, and
 /// how many proposals were handed on.
 fn twins_run(association: Association, hand_on: bool) -> (Vec<ParticleState>, usize) {
-    let motion = DiffDrive {
-        wheel_base: 53.0,
-        noise_per_mm: 0.3,
-        noise_floor_mm: 0.1,
-    };
     let sensor = RangeBearing::from_std(1.0, 5f64.to_radians());
     let config = Config {
         particles: 100,
@@ -258,35 +270,14 @@ fn twins_run(association: Association, hand_on: bool) -> (Vec<ParticleState>, us
         max_pending_heading_std: 0.08,
         ..Config::default()
     };
-    let mut f = FastSlam::new(motion, sensor, config, Pose::ORIGIN).unwrap();
+    let mut f = FastSlam::new(posts_robot(0.3), sensor, config, Pose::ORIGIN).unwrap();
     f.scratch.twins.disabled = !hand_on;
-    let posts = [
-        Vector2::new(60.0, 30.0),
-        Vector2::new(120.0, -25.0),
-        Vector2::new(200.0, 35.0),
-    ];
-    let mut rng = StdRng::seed_from_u64(5);
-    let mut truth = Pose::ORIGIN;
-    let u = WheelTravel {
-        left: 8.0,
-        right: 8.5,
-    };
-    for step in 0..30 {
-        truth = motion.predict(&truth, &u);
-        let obs: Vec<Observation> = posts
-            .iter()
-            .enumerate()
-            .filter_map(|(id, p)| {
-                let d = p - truth.xy();
-                let b = wrap_angle(d.y.atan2(d.x) - truth.theta);
-                (d.norm() < 80.0 && b.abs() < 1.4)
-                    .then(|| Observation::with_id(d.norm() + 2.0 * randn(&mut rng), b, id))
-            })
-            .collect();
-        // Every third scan sees nothing: its update leaves the twins twins.
-        let obs = if step % 3 == 2 { &obs[..0] } else { &obs[..] };
-        f.step(&u, obs, &mut rng);
-    }
+    // Every third scan sees nothing: its update leaves the twins twins.
+    drive_past_posts(
+        &mut f,
+        &mut StdRng::seed_from_u64(5),
+        |step, range, b, id| (step % 3 != 2).then(|| Observation::with_id(range, b, id)),
+    );
     let states = f
         .particles()
         .iter()

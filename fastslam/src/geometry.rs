@@ -257,6 +257,17 @@ mod tests {
         assert!(inverse_sym2(&Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)).is_none());
     }
 
+    /// Uniform numbers in [−1, 1) from an xorshift generator started at `state` (no crate
+    /// needed, and the same stream everywhere).
+    fn uniform_stream(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
     #[test]
     fn the_pose_sandwich_gives_the_general_products_bits() {
         // The three-term sums of `H·P` and `H·P·Hᵀ` with `H`'s last column (0, −1), as a
@@ -270,13 +281,7 @@ mod tests {
             };
             (hp, Matrix2::new(dot(0, 0), dot(0, 1), dot(0, 1), dot(1, 1)))
         };
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = uniform_stream(0x9e37_79b9_7f4a_7c15);
         for i in 0..100_000 {
             let scale = 10f64.powi(i % 9 - 4);
             let h = Matrix2x3::new(next(), next(), 0.0, next() * scale, next() * scale, -1.0);
@@ -301,13 +306,7 @@ mod tests {
     fn cholesky3_gives_nalgebras_bits() {
         // Random symmetric matrices: positive definite, semi-definite, indefinite, with zeros
         // and signed zeros; the factor where nalgebra finds one, `None` where it does not.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = uniform_stream(0x2545_f491_4f6c_dd1d);
         for i in 0..200_000 {
             let a = Matrix3::from_fn(|_, _| next() * 10f64.powi((i % 7) - 3));
             let mut m = match i % 4 {
