@@ -16,6 +16,13 @@ use std::iter::Fuse;
 mod atan2;
 pub(crate) use atan2::atan2;
 
+/// `(sin(a + b), cos(a + b))` from the sines and cosines of `a` and `b` (the angle-sum
+/// identities: within 1e-15 of the sine and cosine of the sum, not their bits).
+#[inline]
+pub(crate) fn sin_cos_of_sum((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
+    (sa * cb + ca * sb, ca * cb - sa * sb)
+}
+
 /// The angles evaluated together by [`sin_cos_lanes`].
 pub(crate) const LANES: usize = 4;
 
@@ -204,6 +211,24 @@ pub(crate) mod tests {
                     ulps(ours, libm) <= 2 || (ours - libm).abs() <= 1e-16,
                     "x = {x:e}: {ours:e} against libm's {libm:e}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn the_sine_and_cosine_of_a_sum_are_within_1e_15_of_libm_s() {
+        // A heading and a bearing each in (−π, π].
+        let headings = (-40..=40).map(|i| i as f64 * 0.078_539_816_3);
+        for a in headings {
+            for b in (-300..=300).map(|i| i as f64 * 0.010_471_975_5) {
+                let (s, c) = sin_cos_of_sum(sin_cos(a), sin_cos(b));
+                let (ls, lc) = (a + b).sin_cos();
+                for (ours, libm) in [(s, ls), (c, lc)] {
+                    assert!(
+                        (ours - libm).abs() <= 1e-15,
+                        "{a} + {b}: {ours:e} against {libm:e}"
+                    );
+                }
             }
         }
     }

@@ -109,8 +109,8 @@ pub(crate) fn score(
     score_within(&at, r, z, id, lm, f64::INFINITY)
 }
 
-/// [`score`] for a caller that keeps only pairings with `d2 <= gate`: also `None` for some
-/// beyond it (decided by the range alone, [`beyond_by_range`]), never for one within it.
+/// [`score`] for a caller that keeps only pairings with `d2 <= gate`: also `None` for those
+/// beyond it (some decided by the range alone, [`beyond_by_range`]), never for one within it.
 #[inline(always)]
 pub(crate) fn score_within(
     at: &Scoring<'_>,
@@ -135,7 +135,8 @@ pub(crate) struct Scoring<'a> {
 }
 
 /// [`score`] and the determinants of the innovation covariance and of that covariance without
-/// the pose's term; `None` also for some pairings beyond `gate` ([`beyond_by_range`]; `∞`: none).
+/// the pose's term; `None` also for the pairings beyond `gate` (some decided by the range alone,
+/// [`beyond_by_range`]; `∞`: none).
 /// Without `LOG_LIK` the score's log-likelihood is left NaN ([`Candidate::prior_score`] takes it
 /// from the determinant when it is needed).
 #[inline(always)]
@@ -230,10 +231,15 @@ pub(crate) struct Reach {
 
 impl Reach {
     fn new(cx: &Context<'_>, r: &Matrix2<f64>, z: &Vector2<f64>) -> Self {
+        Self::along(cx, r, z, trig::sin_cos(cx.mean.theta + z.y))
+    }
+
+    /// [`new`](Self::new) given the sine and cosine of the observation's direction, the pose's
+    /// heading plus its bearing.
+    fn along(cx: &Context<'_>, r: &Matrix2<f64>, z: &Vector2<f64>, (s, c): (f64, f64)) -> Self {
         let (mean, pose_cov) = (&cx.mean, &cx.pose_cov);
         // `RangeBearing::inverse` with the engine's own sine and cosine: the reach is only a
         // prefilter, so its bits need not be libm's, which a new landmark's position keeps.
-        let (s, c) = trig::sin_cos(mean.theta + z.y);
         Self {
             at: Vector2::new(mean.x + z.x * c, mean.y + z.x * s),
             // The trace of `J·R·Jᵀ`, `J` the Jacobian of the position by (range, bearing): its
@@ -407,6 +413,9 @@ pub(crate) struct ScanBuffers {
     pub observations: Vec<(Vector2<f64>, Matrix2<f64>)>,
     /// Per observation, its reach (the first `observations.len()` are the scan's).
     reach: Vec<Reach>,
+    /// Per observation, its bearing's bits and their sine and cosine, kept while the particles
+    /// of one scan follow each other.
+    bearings: Vec<(u64, (f64, f64))>,
     /// Per observation, its gated candidates (the first `observations.len()` are the scan's).
     pub candidates: Vec<Vec<Candidate>>,
     /// Per observation, an upper bound of the log-likelihood of any of its pairings at any pose
@@ -447,9 +456,26 @@ impl ScanBuffers {
     pub fn collect_candidates(&mut self, cx: &Context<'_>) {
         let n = self.observations.len();
         let observations = &self.observations;
+        self.bearings
+            .resize(n, (f64::NAN.to_bits(), (f64::NAN, f64::NAN)));
+        for ((z, _), (bits, sc)) in observations.iter().zip(self.bearings.iter_mut()) {
+            if *bits != z.y.to_bits() {
+                (*bits, *sc) = (z.y.to_bits(), trig::sin_cos(z.y));
+            }
+        }
+        // The directions by the sum of the heading's and the bearings' angles: one sine and
+        // cosine per particle instead of one per observation.
+        let heading = trig::sin_cos(cx.mean.theta);
         self.reach.clear();
         self.reach
-            .extend(observations.iter().map(|(z, r)| Reach::new(cx, r, z)));
+            .extend(
+                observations
+                    .iter()
+                    .zip(&self.bearings)
+                    .map(|((z, r), &(_, bearing))| {
+                        Reach::along(cx, r, z, trig::sin_cos_of_sum(heading, bearing))
+                    }),
+            );
         if self.candidates.len() < n {
             self.candidates.resize_with(n, Vec::new);
         }
