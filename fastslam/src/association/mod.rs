@@ -249,20 +249,22 @@ impl Reach {
         }
     }
 
-    /// The squared Euclidean reach for landmarks of covariance trace up to `max_var`.
-    fn reach2(&self, max_var: f64, gate: f64) -> f64 {
-        2.0 * (max_var + self.obs_tr + self.pose_tr) * gate
+    /// The squared Euclidean reach for landmarks of covariance trace up to `max_var`, given
+    /// twice the gate (`(…)·(2·gate)` has the bits of `2·(…)·gate`: doubling is exact).
+    fn reach2(&self, max_var: f64, two_gate: f64) -> f64 {
+        (max_var + self.obs_tr + self.pose_tr) * two_gate
     }
 
-    /// Whether a landmark at `m` with covariance trace `var` may be in the gate.
-    fn near(&self, m: &Vector2<f64>, var: f64, gate: f64) -> bool {
-        (m - self.at).norm_squared() <= self.reach2(var, gate)
+    /// Whether a landmark at `m` with covariance trace `var` may be in the gate (`two_gate`:
+    /// twice the gate).
+    fn near(&self, m: &Vector2<f64>, var: f64, two_gate: f64) -> bool {
+        (m - self.at).norm_squared() <= self.reach2(var, two_gate)
     }
 
     /// Whether no landmark in the box `min`..`max` with covariance traces up to `max_var` can be
-    /// in the gate.
-    fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, gate: f64) -> bool {
-        box_dist2(min, max, &self.at) > self.reach2(max_var, gate)
+    /// in the gate (`two_gate`: twice the gate).
+    fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, two_gate: f64) -> bool {
+        box_dist2(min, max, &self.at) > self.reach2(max_var, two_gate)
     }
 }
 
@@ -299,17 +301,17 @@ impl Hull {
     /// monotonic, so the distance to the box is at most each position's distance and the reach
     /// with the largest traces at least each one's: the same outcome as the tests one by one.
     #[inline]
-    fn excludes(&self, m: &Vector2<f64>, var: f64, gate: f64) -> bool {
-        box_dist2(&self.min, &self.max, m) > 2.0 * (var + self.obs_tr + self.pose_tr) * gate
+    fn excludes(&self, m: &Vector2<f64>, var: f64, two_gate: f64) -> bool {
+        box_dist2(&self.min, &self.max, m) > (var + self.obs_tr + self.pose_tr) * two_gate
     }
 
     /// Whether [`Reach::beyond`] holds for every reach of the hull (the box's distance to the
     /// hull's box is at most its distance to each position).
     #[inline]
-    fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, gate: f64) -> bool {
+    fn beyond(&self, min: &Vector2<f64>, max: &Vector2<f64>, max_var: f64, two_gate: f64) -> bool {
         let dx = (min.x - self.max.x).max(self.min.x - max.x).max(0.0);
         let dy = (min.y - self.max.y).max(self.min.y - max.y).max(0.0);
-        dx * dx + dy * dy > 2.0 * (max_var + self.obs_tr + self.pose_tr) * gate
+        dx * dx + dy * dy > (max_var + self.obs_tr + self.pose_tr) * two_gate
     }
 }
 
@@ -322,12 +324,12 @@ pub(crate) fn visit_gated(
     mut f: impl FnMut(Scored, &Landmark),
 ) {
     let reach = Reach::new(cx, r, z);
-    let gate = cx.gate;
+    let (gate, two_gate) = (cx.gate, 2.0 * cx.gate);
     let at = cx.scoring();
     cx.map.visit_boxes(
-        |min, max, max_var| reach.beyond(min, max, max_var, gate),
+        |min, max, max_var| reach.beyond(min, max, max_var, two_gate),
         |id, lm| {
-            if !reach.near(&lm.mean, lm.cov.trace(), gate) {
+            if !reach.near(&lm.mean, lm.cov.trace(), two_gate) {
                 return;
             }
             if let Some(c) = score_within(&at, r, z, id, lm, gate) {
@@ -494,21 +496,21 @@ impl ScanBuffers {
                 f64::NEG_INFINITY
             },
         );
-        let gate = cx.gate;
+        let (gate, two_gate) = (cx.gate, 2.0 * cx.gate);
         let hull = Hull::new(reach);
         let at = cx.scoring();
         cx.map.visit_boxes(
             |min, max, max_var| {
-                hull.beyond(min, max, max_var, gate)
-                    || reach.iter().all(|q| q.beyond(min, max, max_var, gate))
+                hull.beyond(min, max, max_var, two_gate)
+                    || reach.iter().all(|q| q.beyond(min, max, max_var, two_gate))
             },
             |id, lm| {
                 let var = lm.cov.trace();
-                if hull.excludes(&lm.mean, var, gate) {
+                if hull.excludes(&lm.mean, var, two_gate) {
                     return;
                 }
                 for (i, q) in reach.iter().enumerate() {
-                    if !q.near(&lm.mean, var, gate) {
+                    if !q.near(&lm.mean, var, two_gate) {
                         continue;
                     }
                     let (z, r) = &observations[i];

@@ -364,7 +364,7 @@ fn candidates_are_those_of_a_brute_force_scan_bit_for_bit() {
             let reach = Reach::new(&cx, r, z);
             let mut want = Vec::new();
             for (id, lm) in &landmarks {
-                let near = reach.near(&lm.mean, lm.cov.trace(), gate);
+                let near = reach.near(&lm.mean, lm.cov.trace(), 2.0 * gate);
                 let Some(c) = score(&sensor, &mean, &pose_cov, r, z, *id, lm) else {
                     continue;
                 };
