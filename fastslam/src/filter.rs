@@ -351,12 +351,10 @@ impl<M: MotionModel> FastSlam<M> {
                     }
                     Algorithm::FastSlam2 => {
                         let i = first + j;
-                        if s.twins.is_twin(i) {
-                            s.twins.reuse(p, &mut w.proposal);
-                        } else {
+                        if !s.twins.is_twin(i) {
                             self.propose_fs2(p, &s.obs, rng, w);
-                            s.twins.keep(i, p, &w.proposal);
                         }
+                        s.twins.settle(i, p, &mut w.proposal);
                         let Work {
                             seen,
                             ids,

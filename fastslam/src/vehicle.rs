@@ -461,13 +461,13 @@ impl Ackermann {
         ) * dt2
     }
 
-    /// The successor without heading wrapping, given the heading's sine and cosine and the
-    /// control's [`rates`](Self::rates).
-    fn raw_with(&self, pose: &Pose, (s, c): (f64, f64), (vc, k): (f64, f64), dt: f64) -> Pose {
+    /// The successor of `pose` (the heading wrapped), given the heading's sine and cosine and
+    /// the control's [`rates`](Self::rates).
+    fn moved(&self, pose: &Pose, (s, c): (f64, f64), (vc, k): (f64, f64), dt: f64) -> Pose {
         Pose::new(
             pose.x + dt * (vc * c - k * (self.a * s + self.b * c)),
             pose.y + dt * (vc * s + k * (self.a * c - self.b * s)),
-            pose.theta + dt * k,
+            wrap_angle(pose.theta + dt * k),
         )
     }
 
@@ -496,10 +496,12 @@ impl MotionModel for Ackermann {
     type Control = SteerControl;
 
     fn predict(&self, pose: &Pose, u: &SteerControl) -> Pose {
-        let sc = trig::sin_cos(pose.theta);
-        let mut p = self.raw_with(pose, sc, self.rates(u.v, u.steer), u.dt);
-        p.theta = wrap_angle(p.theta);
-        p
+        self.moved(
+            pose,
+            trig::sin_cos(pose.theta),
+            self.rates(u.v, u.steer),
+            u.dt,
+        )
     }
 
     fn sample<R: Rng + ?Sized>(&self, pose: &Pose, u: &SteerControl, rng: &mut R) -> Pose {
@@ -542,9 +544,7 @@ impl MotionModel for Ackermann {
                 let sc = (s[k], c[k]);
                 let f = self.heading_column(sc, rates, u.dt);
                 **cov = through_heading(cov, f) + self.process_noise_with(sc, &n, u.dt);
-                let mut p = self.raw_with(pose, sc, rates, u.dt);
-                p.theta = wrap_angle(p.theta);
-                **pose = p;
+                **pose = self.moved(pose, sc, rates, u.dt);
             }
         }
     }

@@ -540,9 +540,10 @@ impl ScanBuffers {
             },
         );
         if conditions {
-            // `ln` is monotonic: the bound of the smallest determinant is the largest bound.
+            // The likelihood with a zero innovation; `ln` is monotonic, so the bound of the
+            // smallest determinant is the largest bound.
             for b in bounds.iter_mut() {
-                *b = -LN_TAU - 0.5 * b.ln();
+                *b = log_likelihood(0.0, *b);
             }
         }
     }

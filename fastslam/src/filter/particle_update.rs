@@ -281,11 +281,7 @@ impl<M: MotionModel> FastSlam<M> {
             }
         }
         for (j, (p, proposal)) in group.iter_mut().zip(proposals.iter_mut()).enumerate() {
-            if twins.is_twin(first + j) {
-                twins.reuse(p, proposal);
-            } else {
-                twins.keep(first + j, p, proposal);
-            }
+            twins.settle(first + j, p, proposal);
         }
     }
 

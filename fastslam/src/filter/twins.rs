@@ -46,24 +46,22 @@ impl Twins {
         self.of_previous.get(i).copied().unwrap_or(false)
     }
 
-    /// Particle `i`'s proposal has been computed: keeps it when the next particle is its twin.
+    /// After particle `i`'s proposal was computed, or skipped for a twin: a twin `p` takes the
+    /// proposal kept from the particle before it, and its log-weight after that proposal (the
+    /// same sums from the same start); a computed one is kept when the next particle is its
+    /// twin.
     #[inline]
-    pub fn keep(&mut self, i: usize, p: &Particle, proposal: &Proposal) {
-        if self.is_twin(i + 1) {
+    pub fn settle(&mut self, i: usize, p: &mut Particle, proposal: &mut Proposal) {
+        if self.is_twin(i) {
+            proposal.clone_from(&self.proposal);
+            p.log_weight = self.log_weight;
+            #[cfg(test)]
+            {
+                self.reused += 1;
+            }
+        } else if self.is_twin(i + 1) {
             self.proposal.clone_from(proposal);
             self.log_weight = p.log_weight;
-        }
-    }
-
-    /// Twin `p` takes the proposal kept from the particle before it, and its log-weight after
-    /// that proposal (the same sums from the same start).
-    #[inline]
-    pub fn reuse(&mut self, p: &mut Particle, proposal: &mut Proposal) {
-        proposal.clone_from(&self.proposal);
-        p.log_weight = self.log_weight;
-        #[cfg(test)]
-        {
-            self.reused += 1;
         }
     }
 
