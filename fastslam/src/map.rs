@@ -65,23 +65,6 @@ impl Bounds {
         max_var: f64::INFINITY,
     };
 
-    /// The bounds of one landmark; those of a landmark with a NaN mean or covariance trace
-    /// cover the plane, since a NaN in [`merge`](Self::merge)'s comparisons could drop the
-    /// other landmarks of its box from the bounds (every query then visits that landmark, and
-    /// no exact test accepts it).
-    #[inline]
-    fn of(l: &Landmark) -> Self {
-        let max_var = l.cov.trace();
-        if l.mean.x.is_nan() || l.mean.y.is_nan() || max_var.is_nan() {
-            return Self::EVERYWHERE;
-        }
-        Self {
-            min: l.mean,
-            max: l.mean,
-            max_var,
-        }
-    }
-
     #[inline]
     fn merge(&self, o: &Bounds) -> Self {
         Self {
@@ -132,11 +115,28 @@ impl Leaf {
         })
     }
 
+    /// The bounding box of the present slots' means and their largest covariance trace, in
+    /// slot order. A landmark with a NaN mean or trace makes the bounds cover the plane, since
+    /// a NaN in the comparisons could drop the leaf's other landmarks from them (every query
+    /// then visits that landmark, and no exact test accepts it).
     fn update_bounds(&mut self) {
-        let mut it = self.slots().map(|(_, l)| Bounds::of(l));
-        if let Some(first) = it.next() {
-            self.bounds = it.fold(first, |b, o| b.merge(&o));
+        let mut slots = self.slots().map(|(_, l)| (l.mean, l.cov.trace()));
+        let Some((first, first_var)) = slots.next() else {
+            return;
+        };
+        let (mut min, mut max, mut max_var) = (first, first, first_var);
+        let mut nan = first.x.is_nan() | first.y.is_nan() | first_var.is_nan();
+        for (m, var) in slots {
+            nan |= m.x.is_nan() | m.y.is_nan() | var.is_nan();
+            min = min.inf(&m);
+            max = max.sup(&m);
+            max_var = max_var.max(var);
         }
+        self.bounds = if nan {
+            Bounds::EVERYWHERE
+        } else {
+            Bounds { min, max, max_var }
+        };
     }
 }
 
