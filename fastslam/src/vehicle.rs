@@ -82,9 +82,35 @@ impl Unicycle {
         )
     }
 
-    fn jacobian_control(&self, pose: &Pose, u: &VelocityControl) -> Matrix3x2<f64> {
-        let (s, c) = pose.theta.sin_cos();
+    /// `∂h/∂u` given the heading's sine and cosine.
+    fn jacobian_control_at((s, c): (f64, f64), u: &VelocityControl) -> Matrix3x2<f64> {
         Matrix3x2::new(u.dt * c, 0.0, u.dt * s, 0.0, 0.0, u.dt)
+    }
+
+    /// `∂h/∂s` given the heading's sine and cosine.
+    fn jacobian_pose_at((s, c): (f64, f64), u: &VelocityControl) -> Matrix3<f64> {
+        Matrix3::new(
+            1.0,
+            0.0,
+            -u.dt * u.v * s,
+            0.0,
+            1.0,
+            u.dt * u.v * c,
+            0.0,
+            0.0,
+            1.0,
+        )
+    }
+
+    /// `V·M·Vᵀ` given the heading's sine and cosine and `M`, the control noise's covariance.
+    fn process_noise_at(sc: (f64, f64), u: &VelocityControl, m: &Matrix2<f64>) -> Matrix3<f64> {
+        map_control_noise(&Self::jacobian_control_at(sc, u), m)
+    }
+
+    /// The control noise's covariance `M = diag(σ_v², σ_ω²)` of one step.
+    fn control_covariance(&self, u: &VelocityControl) -> Matrix2<f64> {
+        let (sv, sw) = self.control_std(u);
+        Matrix2::new(sv * sv, 0.0, 0.0, sw * sw)
     }
 
     /// The successor of `pose` under `u`, given the heading's sine and cosine.
@@ -142,25 +168,36 @@ impl MotionModel for Unicycle {
         }
     }
 
+    /// The three calls' results with the control's noise once per step, libm's sine and
+    /// cosine of each heading once for both Jacobians, and the engine's for the moves in lanes
+    /// (what `predict` takes): the same operations, so the same bits.
+    fn propagate_each<'a>(
+        &self,
+        items: impl Iterator<Item = (&'a mut Pose, &'a mut Matrix3<f64>)>,
+        u: &VelocityControl,
+    ) {
+        let m = self.control_covariance(u);
+        for mut group in trig::lanes(items) {
+            let headings = group
+                .each_ref()
+                .map(|item| item.as_ref().map_or(0.0, |(p, _)| p.theta));
+            let (s, c) = trig::sin_cos_lanes(headings);
+            for (k, item) in group.iter_mut().enumerate() {
+                let Some((pose, cov)) = item else { continue };
+                let libm = pose.theta.sin_cos();
+                let f = Self::jacobian_pose_at(libm, u);
+                **cov = f * **cov * f.transpose() + Self::process_noise_at(libm, u, &m);
+                **pose = Self::moved(pose, u, (s[k], c[k]));
+            }
+        }
+    }
+
     fn jacobian_pose(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
-        let (s, c) = pose.theta.sin_cos();
-        Matrix3::new(
-            1.0,
-            0.0,
-            -u.dt * u.v * s,
-            0.0,
-            1.0,
-            u.dt * u.v * c,
-            0.0,
-            0.0,
-            1.0,
-        )
+        Self::jacobian_pose_at(pose.theta.sin_cos(), u)
     }
 
     fn process_noise(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
-        let (sv, sw) = self.control_std(u);
-        let m = Matrix2::new(sv * sv, 0.0, 0.0, sw * sw);
-        map_control_noise(&self.jacobian_control(pose, u), &m)
+        Self::process_noise_at(pose.theta.sin_cos(), u, &self.control_covariance(u))
     }
 }
 
