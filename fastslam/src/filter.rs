@@ -373,10 +373,7 @@ impl<M: MotionModel> FastSlam<M> {
         }
         self.particles = particles;
         self.updates += 1;
-        let degenerate = self.normalise();
-        s.weights.clear();
-        s.weights
-            .extend(self.particles.iter().map(|p| p.log_weight.exp()));
+        let degenerate = self.normalise(&mut s.weights);
         let ess = effective_sample_size(&s.weights);
         if self.config.keep_clouds {
             self.clouds.push(Cloud {
@@ -416,8 +413,10 @@ impl<M: MotionModel> FastSlam<M> {
         self.particles.iter().map(|p| p.log_weight.exp()).collect()
     }
 
-    /// Normalises the log-weights (log-sum-exp); returns true if they had all underflowed.
-    fn normalise(&mut self) -> bool {
+    /// Normalises the log-weights (log-sum-exp) and puts the weights into `weights`; returns
+    /// true if they had all underflowed (the weights are then uniform). The weights are the
+    /// log-sum-exp's own terms `exp(lw − max)` over their sum, so one `exp` per particle.
+    fn normalise(&mut self, weights: &mut Vec<f64>) -> bool {
         for p in &mut self.particles {
             if p.log_weight.is_nan() || p.log_weight == f64::INFINITY {
                 p.log_weight = f64::NEG_INFINITY;
@@ -428,12 +427,11 @@ impl<M: MotionModel> FastSlam<M> {
             .iter()
             .map(|p| p.log_weight)
             .fold(f64::NEG_INFINITY, f64::max);
+        weights.clear();
         let lse = if max.is_finite() {
-            let sum: f64 = self
-                .particles
-                .iter()
-                .map(|p| (p.log_weight - max).exp())
-                .sum();
+            weights.extend(self.particles.iter().map(|p| (p.log_weight - max).exp()));
+            let sum: f64 = weights.iter().sum();
+            weights.iter_mut().for_each(|w| *w /= sum);
             max + sum.ln()
         } else {
             max
@@ -448,6 +446,8 @@ impl<M: MotionModel> FastSlam<M> {
             for p in &mut self.particles {
                 p.log_weight = u;
             }
+            weights.clear();
+            weights.resize(self.particles.len(), u.exp());
             true
         }
     }
