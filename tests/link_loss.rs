@@ -84,6 +84,10 @@ fn slam_reconnect_gives_up_ten_seconds_after_the_link_is_lost() {
         std::thread::sleep(Duration::from_millis(20));
     }
     emu.kill();
+    assert!(
+        std::fs::symlink_metadata(&emu.link).is_err(),
+        "the unplugged robot's link is still there"
+    );
     let lost = Instant::now();
     let status = child.wait().unwrap();
     let took = lost.elapsed();

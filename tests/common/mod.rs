@@ -227,10 +227,16 @@ impl Emulator {
         std::fs::read_to_string(self.dir.path().join("emu.stderr")).unwrap_or_default()
     }
 
-    /// Kills the emulator now (an unplugged robot).
+    /// Kills the emulator now (an unplugged robot) and removes its link while it still points
+    /// at this emulator's pty, as the device node of an unplugged USB adapter goes: a killed
+    /// emulator cannot remove it itself, and the kernel soon gives its pty's number to the next
+    /// pty opened (another test's emulator), which a client reopening the link would reach.
     pub fn kill(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
+        if std::fs::read_link(&self.link).is_ok_and(|target| target == self.slave) {
+            let _ = std::fs::remove_file(&self.link);
+        }
     }
 }
 
