@@ -89,17 +89,7 @@ impl Unicycle {
 
     /// `∂h/∂s` given the heading's sine and cosine.
     fn jacobian_pose_at((s, c): (f64, f64), u: &VelocityControl) -> Matrix3<f64> {
-        Matrix3::new(
-            1.0,
-            0.0,
-            -u.dt * u.v * s,
-            0.0,
-            1.0,
-            u.dt * u.v * c,
-            0.0,
-            0.0,
-            1.0,
-        )
+        heading_jacobian((-u.dt * u.v * s, u.dt * u.v * c))
     }
 
     /// `V·M·Vᵀ` given the heading's sine and cosine and `M`, the control noise's covariance.
@@ -390,17 +380,7 @@ impl MotionModel for Bicycle {
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
         let (s, c) = (u.steer + pose.theta).sin_cos();
-        Matrix3::new(
-            1.0,
-            0.0,
-            -u.v * u.dt * s,
-            0.0,
-            1.0,
-            u.v * u.dt * c,
-            0.0,
-            0.0,
-            1.0,
-        )
+        heading_jacobian((-u.v * u.dt * s, u.v * u.dt * c))
     }
 
     fn process_noise(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
@@ -517,6 +497,11 @@ impl Ackermann {
     }
 }
 
+/// A pose Jacobian that is the identity but for its heading column `(f0, f1, 1)`.
+fn heading_jacobian((f0, f1): (f64, f64)) -> Matrix3<f64> {
+    Matrix3::new(1.0, 0.0, f0, 0.0, 1.0, f1, 0.0, 0.0, 1.0)
+}
+
 /// `F·P·Fᵀ` for a pose Jacobian `F` that is the identity but for its heading column
 /// `(f0, f1, 1)`, `P` symmetric (its upper triangle read): `P`'s first two rows and columns gain
 /// the heading's terms.
@@ -557,8 +542,7 @@ impl MotionModel for Ackermann {
 
     fn jacobian_pose(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
         let sc = trig::sin_cos(pose.theta);
-        let (f0, f1) = self.heading_column(sc, self.rates(u.v, u.steer), u.dt);
-        Matrix3::new(1.0, 0.0, f0, 0.0, 1.0, f1, 0.0, 0.0, 1.0)
+        heading_jacobian(self.heading_column(sc, self.rates(u.v, u.steer), u.dt))
     }
 
     fn process_noise(&self, pose: &Pose, u: &SteerControl) -> Matrix3<f64> {
