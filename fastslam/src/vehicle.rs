@@ -167,19 +167,12 @@ impl MotionModel for Unicycle {
         u: &VelocityControl,
     ) {
         let m = self.control_covariance(u);
-        for mut group in trig::lanes(items) {
-            let headings = group
-                .each_ref()
-                .map(|item| item.as_ref().map_or(0.0, |(p, _)| p.theta));
-            let (s, c) = trig::sin_cos_lanes(headings);
-            for (k, item) in group.iter_mut().enumerate() {
-                let Some((pose, cov)) = item else { continue };
-                let libm = pose.theta.sin_cos();
-                let f = Self::jacobian_pose_at(libm, u);
-                **cov = f * **cov * f.transpose() + Self::process_noise_at(libm, u, &m);
-                **pose = Self::moved(pose, u, (s[k], c[k]));
-            }
-        }
+        each_with_heading(items, |pose, cov, sc| {
+            let libm = pose.theta.sin_cos();
+            let f = Self::jacobian_pose_at(libm, u);
+            *cov = f * *cov * f.transpose() + Self::process_noise_at(libm, u, &m);
+            *pose = Self::moved(pose, u, sc);
+        });
     }
 
     fn jacobian_pose(&self, pose: &Pose, u: &VelocityControl) -> Matrix3<f64> {
@@ -497,6 +490,26 @@ impl Ackermann {
     }
 }
 
+/// Calls `f` with each pose, its covariance and the engine's sine and cosine of its heading
+/// ([`trig::sin_cos`]'s bits), taken four poses at a time.
+#[inline(always)]
+fn each_with_heading<'a>(
+    items: impl Iterator<Item = (&'a mut Pose, &'a mut Matrix3<f64>)>,
+    mut f: impl FnMut(&mut Pose, &mut Matrix3<f64>, (f64, f64)),
+) {
+    for mut group in trig::lanes(items) {
+        let headings = group
+            .each_ref()
+            .map(|item| item.as_ref().map_or(0.0, |(p, _)| p.theta));
+        let (s, c) = trig::sin_cos_lanes(headings);
+        for (k, item) in group.iter_mut().enumerate() {
+            if let Some((pose, cov)) = item {
+                f(pose, cov, (s[k], c[k]));
+            }
+        }
+    }
+}
+
 /// A pose Jacobian that is the identity but for its heading column `(f0, f1, 1)`.
 fn heading_jacobian((f0, f1): (f64, f64)) -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, f0, 0.0, 1.0, f1, 0.0, 0.0, 1.0)
@@ -555,18 +568,10 @@ impl MotionModel for Ackermann {
         u: &SteerControl,
     ) {
         let (rates, n) = (self.rates(u.v, u.steer), self.rate_noise(u));
-        for mut group in trig::lanes(items) {
-            let headings = group
-                .each_ref()
-                .map(|item| item.as_ref().map_or(0.0, |(p, _)| p.theta));
-            let (s, c) = trig::sin_cos_lanes(headings);
-            for (k, item) in group.iter_mut().enumerate() {
-                let Some((pose, cov)) = item else { continue };
-                let sc = (s[k], c[k]);
-                let f = self.heading_column(sc, rates, u.dt);
-                **cov = through_heading(cov, f) + self.process_noise_with(sc, &n, u.dt);
-                **pose = self.moved(pose, sc, rates, u.dt);
-            }
-        }
+        each_with_heading(items, |pose, cov, sc| {
+            let f = self.heading_column(sc, rates, u.dt);
+            *cov = through_heading(cov, f) + self.process_noise_with(sc, &n, u.dt);
+            *pose = self.moved(pose, sc, rates, u.dt);
+        });
     }
 }
