@@ -541,17 +541,9 @@ impl ScanBuffers {
         );
         if conditions {
             // The likelihood with a zero innovation; `ln` is monotonic, so the bound of the
-            // smallest determinant is the largest bound. The search takes the larger of it and
-            // `ln p0`, which is all it needs: a determinant at least `floor` gives a bound below
-            // `ln p0` (by a relative 10⁻⁶ of the determinant, far above the rounding), so it
-            // takes no `ln`.
-            let floor = (-2.0 * (cx.log_p0 + LN_TAU)).exp() * (1.0 + 1e-6);
+            // smallest determinant is the largest bound.
             for b in bounds.iter_mut() {
-                *b = if *b >= floor {
-                    cx.log_p0
-                } else {
-                    cx.log_p0.max(log_likelihood(0.0, *b))
-                };
+                *b = log_likelihood(0.0, *b);
             }
         }
     }
